@@ -1,0 +1,1 @@
+"""mapf-gym: execute MAPF plans on simulated differential-drive robots."""

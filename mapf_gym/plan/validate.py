@@ -1,0 +1,279 @@
+"""Plan validation: the rules of each MAPF model, checked independently of any planner.
+
+Per robot: the path starts at the robot's start, ends at its goal, visits only free cells,
+moves only between 4-neighbours, and (grid models) each move or turn takes exactly one
+timestep. Between robots: no vertex conflict, no swap conflict, and for ``k > 0`` no two
+robots in the same cell within ``k`` timesteps of each other (k-robustness). A robot stays at
+its goal after it arrives (as in MovingAI MAPF), so passing over a finished robot is a
+conflict.
+
+Continuous (kinodynamic) plans use a conservative occupancy rule: a robot holds a cell from
+the moment it starts moving towards it until it reaches the centre of the next cell, so that
+two robots never hold one cell at the same time; ``k`` then is a margin in seconds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mapf_gym.errors import InvalidPlanError
+from mapf_gym.maps.instance import Instance
+from mapf_gym.plan.types import Plan, RobotPath
+
+
+@dataclass
+class ValidationReport:
+    """Outcome of :func:`validate`.
+
+    Attributes:
+        errors: violations found (at most ``max_errors``), each naming robot, time and cells.
+        soc: sum of costs of the plan.
+        makespan: largest per-robot cost.
+        robots: number of robots in the plan.
+    """
+
+    errors: list[str] = field(default_factory=list)
+    soc: float = 0.0
+    makespan: float = 0.0
+    robots: int = 0
+
+    @property
+    def valid(self) -> bool:
+        """True when no error was found."""
+        return not self.errors
+
+    def raise_if_invalid(self) -> None:
+        """Raise :class:`InvalidPlanError` listing the errors, if any."""
+        if self.errors:
+            raise InvalidPlanError(self.errors)
+
+
+def _fmt_t(t: float) -> str:
+    return str(int(t)) if float(t).is_integer() else f"{t:.3f}"
+
+
+def _check_path(i: int, path: RobotPath, instance: Instance, plan: Plan, out: list[str]) -> None:
+    grid = instance.grid
+    cells, times = path.cells, path.times
+    if tuple(cells[0].tolist()) != instance.start(i):
+        out.append(f"robot {i}: starts at {tuple(cells[0].tolist())}, expected {instance.start(i)}")
+    if tuple(cells[-1].tolist()) != instance.goal(i):
+        out.append(f"robot {i}: ends at {tuple(cells[-1].tolist())}, expected goal {instance.goal(i)}")
+    if times[0] != 0:
+        out.append(f"robot {i}: first waypoint at time {_fmt_t(times[0])}, expected 0")
+    xs, ys = cells[:, 0], cells[:, 1]
+    inside = (xs >= 0) & (xs < grid.width) & (ys >= 0) & (ys < grid.height)
+    bad = np.flatnonzero(~inside)
+    if len(bad) == 0:
+        bad = np.flatnonzero(~grid.free[ys, xs])
+    for j in bad[:3].tolist():
+        what = "outside the map" if not inside[j] else "a blocked cell"
+        out.append(f"robot {i}: at time {_fmt_t(times[j])} on {tuple(cells[j].tolist())}, {what}")
+    dt = np.diff(times)
+    for j in np.flatnonzero(dt <= 0)[:3].tolist():
+        out.append(f"robot {i}: time goes from {_fmt_t(times[j])} to {_fmt_t(times[j + 1])}")
+    if not plan.continuous:
+        for j in np.flatnonzero(times != np.round(times))[:3].tolist():
+            out.append(f"robot {i}: time {times[j]} is not a whole timestep")
+    step = np.abs(np.diff(cells, axis=0)).sum(axis=1)
+    for j in np.flatnonzero(step > 1)[:3].tolist():
+        out.append(
+            f"robot {i}: jumps from {tuple(cells[j].tolist())} at time {_fmt_t(times[j])} to "
+            f"{tuple(cells[j + 1].tolist())} at time {_fmt_t(times[j + 1])} (not a 4-neighbour)"
+        )
+    if not plan.continuous:
+        for j in np.flatnonzero((step == 1) & (dt != 1))[:3].tolist():
+            out.append(
+                f"robot {i}: move {tuple(cells[j].tolist())} -> {tuple(cells[j + 1].tolist())} "
+                f"from time {_fmt_t(times[j])} takes {_fmt_t(dt[j])} timesteps, expected 1"
+            )
+    if path.headings is not None:
+        _check_headings(i, path, instance, plan, step, dt, out)
+
+
+def _check_headings(
+    i: int, path: RobotPath, instance: Instance, plan: Plan, step: np.ndarray, dt: np.ndarray,
+    out: list[str],
+) -> None:
+    hd = path.headings
+    assert hd is not None
+    if instance.start_headings is not None and hd[0] != instance.start_heading(i):
+        out.append(f"robot {i}: starts with heading {int(hd[0])}, expected {instance.start_heading(i)}")
+    d = np.diff(path.cells, axis=0)
+    # heading of each move: N=(0,-1) E=(1,0) S=(0,1) W=(-1,0)
+    move_h = np.select([d[:, 1] < 0, d[:, 0] > 0, d[:, 1] > 0], [0, 1, 2], 3)
+    moves = np.flatnonzero(step == 1)
+    wrong = moves[(hd[moves] != move_h[moves]) | (hd[moves + 1] != move_h[moves])]
+    for j in wrong[:3].tolist():
+        out.append(
+            f"robot {i}: moves {tuple(path.cells[j].tolist())} -> {tuple(path.cells[j + 1].tolist())}"
+            f" at time {_fmt_t(path.times[j])} facing {int(hd[j])}->{int(hd[j + 1])},"
+            f" but the move heads {int(move_h[j])} (robots drive forward only)"
+        )
+    turn = (np.diff(hd) % 4)
+    turns = np.flatnonzero((step == 0) & (turn != 0))
+    allowed = (1, 2, 3) if plan.continuous else (1, 3)
+    for j in turns.tolist():
+        if int(turn[j]) not in allowed or (not plan.continuous and dt[j] != 1):
+            out.append(
+                f"robot {i}: turn {int(hd[j])}->{int(hd[j + 1])} at {tuple(path.cells[j].tolist())}"
+                f" from time {_fmt_t(path.times[j])} is not a 90-degree turn of one timestep"
+            )
+            if len(out) > 50:
+                return
+
+
+def occupancy_intervals(plan: Plan, horizon: float) -> tuple[np.ndarray, ...]:
+    """Cell occupancy of every robot as intervals.
+
+    Grid plans: closed intervals of timesteps during which a robot sits in a cell. Continuous
+    plans: a robot holds a cell from the time it leaves the previous cell's centre until it
+    reaches the next cell's centre. The final cell is held until ``horizon``.
+
+    Returns:
+        ``(robot, x, y, start, end)`` arrays, one entry per interval.
+    """
+    rob, xs, ys, st, en = [], [], [], [], []
+    for i, path in enumerate(plan.paths):
+        c, t = path.cells, path.times
+        change = np.flatnonzero(np.any(c[1:] != c[:-1], axis=1)) + 1
+        first = np.concatenate([[0], change])  # first waypoint index of each run
+        last = np.concatenate([change - 1, [len(c) - 1]])  # last waypoint index of each run
+        if plan.continuous:
+            start = np.concatenate([[-np.inf], t[last[:-1]]])
+            end = np.concatenate([t[first[1:]], [horizon]])
+        else:
+            start = t[first]
+            end = np.concatenate([t[last[:-1]], [horizon]])
+        rob.append(np.full(len(first), i))
+        xs.append(c[first, 0])
+        ys.append(c[first, 1])
+        st.append(start)
+        en.append(end)
+    if not rob:
+        empty = np.zeros(0)
+        return empty.astype(np.int64), empty.astype(np.int64), empty.astype(np.int64), empty, empty
+    return (np.concatenate(rob), np.concatenate(xs), np.concatenate(ys),
+            np.concatenate(st), np.concatenate(en))
+
+
+def _cell_conflicts(plan: Plan, width: int, k: float, out: list[str], limit: int) -> None:
+    horizon = max(p.end_time for p in plan.paths) + abs(k) + 2.0
+    rob, xs, ys, st, en = occupancy_intervals(plan, horizon)
+    cell = ys * width + xs
+    order = np.lexsort((st, cell))
+    rob, xs, ys, st, en, cell = rob[order], xs[order], ys[order], st[order], en[order], cell[order]
+    # Running maximum of the end time within each cell's group, excluding the current entry.
+    n = len(cell)
+    group_start = np.ones(n, dtype=bool)
+    group_start[1:] = cell[1:] != cell[:-1]
+    shifted = np.concatenate([[-np.inf], en[:-1]])
+    shifted[group_start] = -np.inf
+    # accumulate max per group: offset each group so that maxima do not leak across groups
+    gid = np.cumsum(group_start) - 1
+    big = (horizon + 10.0) * 4.0
+    offset = gid * big * 2.0
+    prev_max = np.maximum.accumulate(np.where(np.isfinite(shifted), shifted + offset, -np.inf))
+    prev_max = prev_max - offset
+    if plan.continuous:
+        hit = st < prev_max + k
+    else:
+        hit = st <= prev_max + k
+    for j in np.flatnonzero(hit).tolist():
+        other = _earlier_holder(j, rob, cell, st, en, k, plan.continuous)
+        if other < 0:
+            continue
+        kind = "vertex conflict" if k == 0 else f"{k}-robust conflict"
+        t_other = _fmt_t(en[other]) if en[other] < horizon else "the end (goal)"
+        out.append(
+            f"{kind}: robots {int(rob[other])} and {int(rob[j])} at cell "
+            f"({int(xs[j])}, {int(ys[j])}): robot {int(rob[other])} there until time {t_other},"
+            f" robot {int(rob[j])} from time {_fmt_t(max(st[j], 0.0))}"
+        )
+        if len(out) >= limit:
+            return
+
+
+def _earlier_holder(
+    j: int, rob: np.ndarray, cell: np.ndarray, st: np.ndarray, en: np.ndarray, k: float,
+    continuous: bool,
+) -> int:
+    """Index of an earlier interval of another robot in the same cell that ``j`` clashes with."""
+    i = j - 1
+    while i >= 0 and cell[i] == cell[j]:
+        near = st[j] < en[i] + k if continuous else st[j] <= en[i] + k
+        if near and rob[i] != rob[j]:
+            return i
+        i -= 1
+    return -1
+
+
+def _swap_conflicts(plan: Plan, width: int, out: list[str], limit: int) -> None:
+    keys, robots = [], []
+    for i, p in enumerate(plan.paths):
+        c = p.cells
+        j = np.flatnonzero(np.any(c[1:] != c[:-1], axis=1))
+        a = c[j, 1] * width + c[j, 0]
+        b = c[j + 1, 1] * width + c[j + 1, 0]
+        keys.append(np.stack([p.times[j], np.minimum(a, b), np.maximum(a, b)], axis=1))
+        robots.append(np.full(len(j), i))
+    if not keys:
+        return
+    key = np.concatenate(keys)
+    rob = np.concatenate(robots)
+    order = np.lexsort((key[:, 2], key[:, 1], key[:, 0]))
+    key, rob = key[order], rob[order]
+    same = np.flatnonzero(np.all(key[1:] == key[:-1], axis=1))
+    for j in same.tolist():
+        a, b = int(key[j, 1]), int(key[j, 2])
+        out.append(
+            f"swap conflict: robots {int(rob[j])} and {int(rob[j + 1])} cross edge "
+            f"({a % width}, {a // width})-({b % width}, {b // width}) at time {_fmt_t(key[j, 0])}"
+        )
+        if len(out) >= limit:
+            return
+
+
+def validate(plan: Plan, instance: Instance, k: float = 0, max_errors: int = 100) -> ValidationReport:
+    """Check a plan against an instance and the rules of its model.
+
+    Args:
+        plan: the plan.
+        instance: the instance it claims to solve.
+        k: robustness (timesteps for grid plans, seconds for continuous ones): no two robots in
+            one cell within ``k`` of each other. ``k = 0`` is plain vertex conflicts.
+        max_errors: stop after this many errors.
+
+    Returns:
+        A :class:`ValidationReport` with the errors (empty when the plan is valid), sum of
+        costs and makespan.
+    """
+    report = ValidationReport(robots=plan.num_robots)
+    errors = report.errors
+    if k < 0:
+        raise ValueError(f"k must be >= 0, got {k}")
+    if plan.num_robots != instance.num_robots:
+        errors.append(f"plan has {plan.num_robots} robots, instance has {instance.num_robots}")
+        return report
+    if plan.num_robots == 0:
+        return report
+    for i, path in enumerate(plan.paths):
+        _check_path(i, path, instance, plan, errors)
+        if len(errors) >= max_errors:
+            break
+    report.soc, report.makespan = plan.soc, plan.makespan
+    if errors:  # conflicts are only meaningful between well-formed paths
+        del errors[max_errors:]
+        return report
+    _cell_conflicts(plan, instance.grid.width, k, errors, max_errors)
+    if not plan.continuous and len(errors) < max_errors:
+        _swap_conflicts(plan, instance.grid.width, errors, max_errors)
+    del errors[max_errors:]
+    return report
+
+
+def check_plan(plan: Plan, instance: Instance, k: float = 0) -> None:
+    """Raise :class:`InvalidPlanError` if ``plan`` is not a valid solution of ``instance``."""
+    validate(plan, instance, k).raise_if_invalid()

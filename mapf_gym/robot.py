@@ -1,0 +1,189 @@
+"""The :class:`RobotModel`: the one place for a robot's physical parameters.
+
+The simulator (controllers, limits, footprint) and the kinodynamic planner (motion-primitive
+durations and occupancy) both read their numbers from here, so changing one parameter
+changes both consistently.
+
+With the defaults (0.35 m disc, 0.5 m/s, 0.4 m/s^2, 30 deg/s) a stop-to-stop straight move of
+``D >= 0.625`` metres takes ``2 D + 1.25`` seconds and a 90 degree turn takes 3 seconds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields, replace
+
+from mapf_gym.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class RobotModel:
+    """Physical and control parameters of a differential-drive disc robot.
+
+    Attributes:
+        radius: disc radius, metres (default 0.175, i.e. 0.35 m diameter).
+        max_speed: top forward speed, m/s. Robots never drive backwards.
+        max_acceleration: largest speed-up, m/s^2.
+        max_deceleration: largest slow-down (a positive number), m/s^2.
+        max_angular_speed: top in-place turn rate, rad/s (default 30 deg/s).
+        max_angular_acceleration: largest change of turn rate, rad/s^2 (``inf``: none).
+        mass: body mass, kg (used by the physics engine for collisions).
+        cell_size: side of a grid cell, metres.
+        control_rate: controller updates per simulated second, Hz.
+        physics_substeps: physics steps per control step.
+        heading_kp: heading PID proportional gain, (rad/s) per rad.
+        heading_ki: heading PID integral gain, (rad/s) per (rad s).
+        heading_kd: heading PID derivative gain, (rad/s) per (rad/s).
+        speed_kp: speed PID proportional gain, (m/s^2) per (m/s).
+        speed_ki: speed PID integral gain, (m/s^2) per m.
+        speed_kd: speed PID derivative gain, (m/s^2) per (m/s^2).
+        position_kp: position loop gain for the final approach, (m/s) per m.
+        lateral_kp: cross-track correction gain, (rad/s) per m of lateral error.
+        position_tolerance: distance to a target under which it counts as reached, metres.
+        heading_tolerance: heading error under which a turn counts as finished, radians.
+        rest_speed: speed under which the robot counts as at rest, m/s.
+    """
+
+    radius: float = 0.175
+    max_speed: float = 0.5
+    max_acceleration: float = 0.4
+    max_deceleration: float = 0.4
+    max_angular_speed: float = math.radians(30.0)
+    max_angular_acceleration: float = math.inf
+    mass: float = 1.0
+    cell_size: float = 1.0
+    control_rate: float = 10.0
+    physics_substeps: int = 1
+    heading_kp: float = 4.0
+    heading_ki: float = 0.0
+    heading_kd: float = 0.0
+    speed_kp: float = 8.0
+    speed_ki: float = 0.0
+    speed_kd: float = 0.0
+    position_kp: float = 1.5
+    lateral_kp: float = 1.0
+    position_tolerance: float = 0.02
+    heading_tolerance: float = math.radians(1.0)
+    rest_speed: float = 0.01
+
+    def __post_init__(self) -> None:
+        positive = (
+            "radius", "max_speed", "max_acceleration", "max_deceleration", "max_angular_speed",
+            "max_angular_acceleration", "mass", "cell_size", "control_rate",
+            "position_tolerance", "heading_tolerance", "rest_speed",
+        )
+        for name in positive:
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and value > 0 and not math.isnan(value)):
+                raise ConfigError(f"RobotModel.{name} must be a positive number, got {value!r}")
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name.endswith(("_kp", "_ki", "_kd")) and not (value >= 0 and math.isfinite(value)):
+                raise ConfigError(f"RobotModel.{f.name} must be finite and >= 0, got {value!r}")
+        if not isinstance(self.physics_substeps, int) or self.physics_substeps < 1:
+            raise ConfigError(
+                f"RobotModel.physics_substeps must be an integer >= 1, got {self.physics_substeps!r}"
+            )
+        if 2 * self.radius >= self.cell_size:
+            raise ConfigError(
+                f"robot diameter {2 * self.radius} m must be smaller than the cell size "
+                f"{self.cell_size} m"
+            )
+
+    @property
+    def diameter(self) -> float:
+        """Disc diameter, metres."""
+        return 2.0 * self.radius
+
+    @property
+    def control_dt(self) -> float:
+        """Length of one control step, seconds."""
+        return 1.0 / self.control_rate
+
+    @property
+    def physics_dt(self) -> float:
+        """Length of one physics step, seconds."""
+        return self.control_dt / self.physics_substeps
+
+    def replace(self, **changes: float) -> RobotModel:
+        """A copy with some parameters changed (validated again)."""
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, float]:
+        """All parameters as a dict (JSON-ready)."""
+        return asdict(self)
+
+    # ---- straight rest-to-rest motion: trapezoidal (or triangular) speed profile ----------
+
+    def _ramp(self, distance: float) -> tuple[float, float, float]:
+        """Peak speed (m/s), acceleration time and deceleration time (s) for a move."""
+        a, b, v = self.max_acceleration, self.max_deceleration, self.max_speed
+        ramp_distance = v * v / (2 * a) + v * v / (2 * b)
+        if distance >= ramp_distance:
+            return v, v / a, v / b
+        peak = math.sqrt(2 * distance * a * b / (a + b))
+        return peak, peak / a, peak / b
+
+    def straight_time(self, distance: float) -> float:
+        """Duration of a rest-to-rest straight move of ``distance`` metres, seconds."""
+        if distance < 0:
+            raise ConfigError(f"distance must be >= 0, got {distance}")
+        if distance == 0:
+            return 0.0
+        peak, t_acc, t_dec = self._ramp(distance)
+        cruise = distance - peak * t_acc / 2 - peak * t_dec / 2
+        return t_acc + t_dec + max(cruise, 0.0) / peak
+
+    def straight_distance_at(self, t: float, distance: float) -> float:
+        """Distance travelled (m) ``t`` seconds into a rest-to-rest move of ``distance`` m."""
+        total = self.straight_time(distance)
+        if t <= 0 or distance == 0:
+            return 0.0
+        if t >= total:
+            return distance
+        peak, t_acc, t_dec = self._ramp(distance)
+        if t < t_acc:
+            return 0.5 * self.max_acceleration * t * t
+        if t <= total - t_dec:
+            return peak * t_acc / 2 + peak * (t - t_acc)
+        rem = total - t
+        return distance - 0.5 * self.max_deceleration * rem * rem
+
+    def straight_time_at(self, s: float, distance: float) -> float:
+        """Time (s) at which a rest-to-rest move of ``distance`` m has covered ``s`` metres."""
+        if s <= 0:
+            return 0.0
+        total = self.straight_time(distance)
+        if s >= distance:
+            return total
+        peak, t_acc, t_dec = self._ramp(distance)
+        s_acc = peak * t_acc / 2
+        s_dec_start = distance - peak * t_dec / 2
+        if s <= s_acc:
+            return math.sqrt(2 * s / self.max_acceleration)
+        if s <= s_dec_start:
+            return t_acc + (s - s_acc) / peak
+        rem = distance - s
+        return total - math.sqrt(2 * rem / self.max_deceleration)
+
+    def move_time(self, cells: int) -> float:
+        """Duration of a rest-to-rest straight move over ``cells`` cells, seconds."""
+        return self.straight_time(cells * self.cell_size)
+
+    # ---- in-place rotation ---------------------------------------------------------------
+
+    def turn_time(self, angle: float) -> float:
+        """Duration of an in-place turn by ``angle`` radians (sign ignored), seconds."""
+        angle = abs(angle)
+        w, alpha = self.max_angular_speed, self.max_angular_acceleration
+        if angle == 0:
+            return 0.0
+        if math.isinf(alpha):
+            return angle / w
+        if angle >= w * w / alpha:
+            return angle / w + w / alpha
+        return 2 * math.sqrt(angle / alpha)
+
+    def quarter_turns_time(self, quarters: int) -> float:
+        """Duration of an in-place turn by ``quarters`` x 90 degrees, seconds."""
+        return self.turn_time(abs(quarters) * math.pi / 2)
