@@ -68,9 +68,18 @@ class RobotModel:
 
     def __post_init__(self) -> None:
         positive = (
-            "radius", "max_speed", "max_acceleration", "max_deceleration", "max_angular_speed",
-            "max_angular_acceleration", "mass", "cell_size", "control_rate",
-            "position_tolerance", "heading_tolerance", "rest_speed",
+            "radius",
+            "max_speed",
+            "max_acceleration",
+            "max_deceleration",
+            "max_angular_speed",
+            "max_angular_acceleration",
+            "mass",
+            "cell_size",
+            "control_rate",
+            "position_tolerance",
+            "heading_tolerance",
+            "rest_speed",
         )
         for name in positive:
             value = getattr(self, name)
@@ -82,7 +91,8 @@ class RobotModel:
                 raise ConfigError(f"RobotModel.{f.name} must be finite and >= 0, got {value!r}")
         if not isinstance(self.physics_substeps, int) or self.physics_substeps < 1:
             raise ConfigError(
-                f"RobotModel.physics_substeps must be an integer >= 1, got {self.physics_substeps!r}"
+                "RobotModel.physics_substeps must be an integer >= 1, "
+                f"got {self.physics_substeps!r}"
             )
         if 2 * self.radius >= self.cell_size:
             raise ConfigError(

@@ -28,7 +28,9 @@ from mapf_gym.maps.instance import Instance
 PathLike = str | os.PathLike[str]
 
 
-def _read_lines(path: PathLike, error: type[MapFormatError] | type[ScenarioFormatError]) -> list[str]:
+def _read_lines(
+    path: PathLike, error: type[MapFormatError] | type[ScenarioFormatError]
+) -> list[str]:
     try:
         data = Path(path).read_bytes()
     except OSError as exc:
@@ -87,7 +89,9 @@ def parse_map(text: str, name: str = "", path: PathLike | None = None) -> GridMa
         row = raw.rstrip("\r")
         line_no = row_start + y + 1
         if len(row) != width:
-            raise MapFormatError(f"row {y} has {len(row)} characters, expected {width}", path, line_no)
+            raise MapFormatError(
+                f"row {y} has {len(row)} characters, expected {width}", path, line_no
+            )
         for x, ch in enumerate(row):
             if ch in PASSABLE_CHARS:
                 free[y, x] = True
@@ -149,7 +153,9 @@ def parse_scen(text: str, path: PathLike | None = None) -> list[ScenarioEntry]:
             continue
         fields = line.split("\t") if "\t" in line else line.split()
         if len(fields) != 9:
-            raise ScenarioFormatError(f"expected 9 tab-separated fields, found {len(fields)}", path, i + 1)
+            raise ScenarioFormatError(
+                f"expected 9 tab-separated fields, found {len(fields)}", path, i + 1
+            )
         try:
             ints = [int(f) for f in (fields[0], *fields[2:8])]
             length = float(fields[8])
@@ -210,7 +216,9 @@ def instance_from_entries(
         raise ScenarioFormatError(str(exc), path) from exc
 
 
-def load_instance(map_path: PathLike, scen_path: PathLike, num_robots: int | None = None) -> Instance:
+def load_instance(
+    map_path: PathLike, scen_path: PathLike, num_robots: int | None = None
+) -> Instance:
     """Read a map and the first ``num_robots`` robots of a scenario into an :class:`Instance`."""
     grid = read_map(map_path)
     entries = read_scen(scen_path)
@@ -220,8 +228,11 @@ def load_instance(map_path: PathLike, scen_path: PathLike, num_robots: int | Non
 
 
 def format_scen(instance: Instance, map_file: str | None = None) -> str:
-    """Text of a ``.scen`` file for an instance (optimal length left as 0 is not allowed by
-    some tools, so the 4-connected Manhattan distance is written)."""
+    """Text of a ``.scen`` file for an instance.
+
+    The optimal-length column holds the 4-connected Manhattan distance (a lower bound), since
+    some tools reject 0 there.
+    """
     grid = instance.grid
     map_file = map_file or f"{grid.name or 'map'}.map"
     out = ["version 1"]
@@ -230,7 +241,17 @@ def format_scen(instance: Instance, map_file: str | None = None) -> str:
         out.append(
             "\t".join(
                 str(v)
-                for v in (dist // 4, map_file, grid.width, grid.height, sx, sy, gx, gy, f"{dist:.8f}")
+                for v in (
+                    dist // 4,
+                    map_file,
+                    grid.width,
+                    grid.height,
+                    sx,
+                    sy,
+                    gx,
+                    gy,
+                    f"{dist:.8f}",
+                )
             )
         )
     return "\n".join(out) + "\n"

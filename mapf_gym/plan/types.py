@@ -58,8 +58,10 @@ class RobotPath:
     @classmethod
     def from_cells(cls, cells: Sequence[tuple[int, int]], start_time: float = 0.0) -> RobotPath:
         """A grid path with one waypoint per timestep (``times = 0, 1, 2, ...``)."""
-        return cls(np.asarray(cells, dtype=np.int64).reshape(-1, 2),
-                   start_time + np.arange(len(cells), dtype=np.float64))
+        return cls(
+            np.asarray(cells, dtype=np.int64).reshape(-1, 2),
+            start_time + np.arange(len(cells), dtype=np.float64),
+        )
 
     def __len__(self) -> int:
         return int(len(self.times))

@@ -60,7 +60,9 @@ def _check_path(i: int, path: RobotPath, instance: Instance, plan: Plan, out: li
     if tuple(cells[0].tolist()) != instance.start(i):
         out.append(f"robot {i}: starts at {tuple(cells[0].tolist())}, expected {instance.start(i)}")
     if tuple(cells[-1].tolist()) != instance.goal(i):
-        out.append(f"robot {i}: ends at {tuple(cells[-1].tolist())}, expected goal {instance.goal(i)}")
+        out.append(
+            f"robot {i}: ends at {tuple(cells[-1].tolist())}, expected goal {instance.goal(i)}"
+        )
     if times[0] != 0:
         out.append(f"robot {i}: first waypoint at time {_fmt_t(times[0])}, expected 0")
     xs, ys = cells[:, 0], cells[:, 1]
@@ -94,13 +96,20 @@ def _check_path(i: int, path: RobotPath, instance: Instance, plan: Plan, out: li
 
 
 def _check_headings(
-    i: int, path: RobotPath, instance: Instance, plan: Plan, step: np.ndarray, dt: np.ndarray,
+    i: int,
+    path: RobotPath,
+    instance: Instance,
+    plan: Plan,
+    step: np.ndarray,
+    dt: np.ndarray,
     out: list[str],
 ) -> None:
     hd = path.headings
     assert hd is not None
     if instance.start_headings is not None and hd[0] != instance.start_heading(i):
-        out.append(f"robot {i}: starts with heading {int(hd[0])}, expected {instance.start_heading(i)}")
+        out.append(
+            f"robot {i}: starts with heading {int(hd[0])}, expected {instance.start_heading(i)}"
+        )
     d = np.diff(path.cells, axis=0)
     # heading of each move: N=(0,-1) E=(1,0) S=(0,1) W=(-1,0)
     move_h = np.select([d[:, 1] < 0, d[:, 0] > 0, d[:, 1] > 0], [0, 1, 2], 3)
@@ -108,11 +117,12 @@ def _check_headings(
     wrong = moves[(hd[moves] != move_h[moves]) | (hd[moves + 1] != move_h[moves])]
     for j in wrong[:3].tolist():
         out.append(
-            f"robot {i}: moves {tuple(path.cells[j].tolist())} -> {tuple(path.cells[j + 1].tolist())}"
-            f" at time {_fmt_t(path.times[j])} facing {int(hd[j])}->{int(hd[j + 1])},"
+            f"robot {i}: moves {tuple(path.cells[j].tolist())} -> "
+            f"{tuple(path.cells[j + 1].tolist())} at time {_fmt_t(path.times[j])} "
+            f"facing {int(hd[j])}->{int(hd[j + 1])},"
             f" but the move heads {int(move_h[j])} (robots drive forward only)"
         )
-    turn = (np.diff(hd) % 4)
+    turn = np.diff(hd) % 4
     turns = np.flatnonzero((step == 0) & (turn != 0))
     allowed = (1, 2, 3) if plan.continuous else (1, 3)
     for j in turns.tolist():
@@ -155,8 +165,13 @@ def occupancy_intervals(plan: Plan, horizon: float) -> tuple[np.ndarray, ...]:
     if not rob:
         empty = np.zeros(0)
         return empty.astype(np.int64), empty.astype(np.int64), empty.astype(np.int64), empty, empty
-    return (np.concatenate(rob), np.concatenate(xs), np.concatenate(ys),
-            np.concatenate(st), np.concatenate(en))
+    return (
+        np.concatenate(rob),
+        np.concatenate(xs),
+        np.concatenate(ys),
+        np.concatenate(st),
+        np.concatenate(en),
+    )
 
 
 def _cell_conflicts(plan: Plan, width: int, k: float, out: list[str], limit: int) -> None:
@@ -197,7 +212,12 @@ def _cell_conflicts(plan: Plan, width: int, k: float, out: list[str], limit: int
 
 
 def _earlier_holder(
-    j: int, rob: np.ndarray, cell: np.ndarray, st: np.ndarray, en: np.ndarray, k: float,
+    j: int,
+    rob: np.ndarray,
+    cell: np.ndarray,
+    st: np.ndarray,
+    en: np.ndarray,
+    k: float,
     continuous: bool,
 ) -> int:
     """Index of an earlier interval of another robot in the same cell that ``j`` clashes with."""
@@ -236,7 +256,9 @@ def _swap_conflicts(plan: Plan, width: int, out: list[str], limit: int) -> None:
             return
 
 
-def validate(plan: Plan, instance: Instance, k: float = 0, max_errors: int = 100) -> ValidationReport:
+def validate(
+    plan: Plan, instance: Instance, k: float = 0, max_errors: int = 100
+) -> ValidationReport:
     """Check a plan against an instance and the rules of its model.
 
     Args:

@@ -81,13 +81,24 @@ class Trajectory:
         extra = {} if self.goals is None else {"goals": self.goals}
         if self.finished is not None:
             extra["finished"] = self.finished
-        np.savez_compressed(path, times=self.times, positions=self.positions,
-                            angles=self.angles, radius=self.radius, **extra)
+        np.savez_compressed(
+            path,
+            times=self.times,
+            positions=self.positions,
+            angles=self.angles,
+            radius=self.radius,
+            **extra,
+        )
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Trajectory:
         """Load a trajectory saved by :meth:`save`."""
         with np.load(path) as data:
-            return cls(data["times"], data["positions"], data["angles"], float(data["radius"]),
-                       data["goals"] if "goals" in data else None,
-                       data["finished"] if "finished" in data else None)
+            return cls(
+                data["times"],
+                data["positions"],
+                data["angles"],
+                float(data["radius"]),
+                data["goals"] if "goals" in data else None,
+                data["finished"] if "finished" in data else None,
+            )
