@@ -1,0 +1,193 @@
+"""``mapf-gym execute``: run a plan on simulated robots, driven by its ADG.
+
+``mapf-gym execute --map M --scen S --plan P [--delay-prob P --delay-duration D] [--seed N]
+[--json] [--gif out.gif] [--html out.html]`` prints AET, makespan, status, contacts and the
+ADG features. With ``--json`` it prints one object with the keys ``aet``, ``makespan``,
+``status`` (``completed``, ``stalled`` or ``timeout``), ``contacts``, ``wall_contacts``,
+``min_separation`` (m), ``sim_time``, ``wall_time`` (s), ``finish_times`` and the ADG
+features. Exit code 0 when every robot finished, 1 when the run stalled or timed out.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from mapf_gym.cli.common import EXIT_INVALID, EXIT_OK, add_json_flag, emit
+from mapf_gym.errors import ConfigError
+from mapf_gym.execution.result import ExecutionResult
+from mapf_gym.robot import RobotModel
+
+
+def add_execution_args(parser: argparse.ArgumentParser) -> None:
+    """Options shared by ``execute`` and ``run``: uncertainty, seed, limits, replays."""
+    g = parser.add_argument_group("execution")
+    g.add_argument(
+        "--delay-prob",
+        type=float,
+        default=0.0,
+        metavar="P",
+        help="random delays: probability per second that a robot stops (default 0)",
+    )
+    g.add_argument(
+        "--delay-duration",
+        type=float,
+        default=5.0,
+        metavar="D",
+        help="random delays: how long a delayed robot stops, seconds (default 5)",
+    )
+    g.add_argument(
+        "--speed-noise",
+        type=float,
+        default=0.0,
+        metavar="STD",
+        help="relative standard deviation of speed noise (default 0)",
+    )
+    g.add_argument(
+        "--latency",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="mean communication latency of releases, seconds (default 0)",
+    )
+    g.add_argument(
+        "--latency-jitter",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="jitter of the communication latency, seconds (default 0)",
+    )
+    g.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    g.add_argument(
+        "--stall-time",
+        type=float,
+        default=60.0,
+        metavar="S",
+        help="end as 'stalled' after this long without progress (default 60 s)",
+    )
+    g.add_argument(
+        "--max-time",
+        type=float,
+        default=None,
+        metavar="S",
+        help="end as 'timeout' at this simulated time (default: from the plan)",
+    )
+    g.add_argument("--gif", type=Path, metavar="OUT.gif", help="write an animated GIF replay")
+    g.add_argument("--html", type=Path, metavar="OUT.html", help="write an HTML replay")
+
+
+def build_uncertainty(args: argparse.Namespace) -> Any:
+    """The uncertainty model the options ask for, or ``None`` for none.
+
+    Raises:
+        ConfigError: on a negative or out-of-range parameter.
+    """
+    from mapf_gym.sim import uncertainty as u
+
+    for name in ("delay_prob", "delay_duration", "speed_noise", "latency", "latency_jitter"):
+        if getattr(args, name) < 0:
+            raise ConfigError(f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}")
+    models = []
+    if args.delay_prob > 0:
+        models.append(u.RandomDelay(args.delay_prob, args.delay_duration))
+    if args.speed_noise > 0:
+        models.append(u.SpeedNoise(args.speed_noise))
+    if args.latency > 0 or args.latency_jitter > 0:
+        models.append(u.CommunicationLatency(args.latency, args.latency_jitter))
+    if not models:
+        return None
+    return models[0] if len(models) == 1 else u.Composite(models)
+
+
+def write_replays(
+    result: ExecutionResult, grid: Any, args: argparse.Namespace, title: str
+) -> dict[str, str]:
+    """Write the GIF / HTML replays asked for; returns ``{"gif": path, "html": path}``."""
+    out: dict[str, str] = {}
+    if result.trajectory is None:
+        return out
+    if args.gif is not None:
+        from mapf_gym.render import save_gif
+
+        out["gif"] = str(save_gif(result.trajectory, grid, args.gif, speedup=10.0))
+    if args.html is not None:
+        from mapf_gym.render import save_html
+
+        out["html"] = str(save_html(result.trajectory, grid, args.html, title=title))
+    return out
+
+
+def result_text(result: ExecutionResult, extra: dict[str, Any] | None = None) -> str:
+    """The human-readable report: the result summary, then the ADG features."""
+    lines = [result.summary()]
+    if result.features:
+        lines.append("ADG features:")
+        width = max(len(k) for k in result.features)
+        for key, value in result.features.items():
+            shown = f"{value:.4g}" if isinstance(value, float) else str(value)
+            lines.append(f"  {key:<{width}}  {shown}")
+    for key, value in (extra or {}).items():
+        lines.append(f"{key}: {value}")
+    return "\n".join(lines)
+
+
+def execute_and_report(
+    plan: Any,
+    instance: Any,
+    args: argparse.Namespace,
+    title: str,
+    extra: dict[str, Any] | None = None,
+) -> int:
+    """Execute ``plan``, write replays, print the report; returns the exit code."""
+    from mapf_gym.execution import execute
+
+    record = args.gif is not None or args.html is not None
+    result = execute(
+        plan,
+        instance,
+        RobotModel(),
+        build_uncertainty(args),
+        args.seed,
+        record=record,
+        stall_time=args.stall_time,
+        max_time=args.max_time,
+    )
+    files = write_replays(result, instance.grid, args, title)
+    payload = {**(extra or {}), **result.to_dict(), **files}
+    emit(args, payload, result_text(result, {**(extra or {}), **files}))
+    return EXIT_OK if result.completed else EXIT_INVALID
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``execute`` subcommand."""
+    parser = subparsers.add_parser(
+        "execute",
+        help="execute a plan on simulated robots (ADG-driven) and report AET",
+        description="Execute a plan on simulated differential-drive robots, driven by its "
+        "action dependency graph; print AET, makespan, status, contacts and ADG features.",
+    )
+    parser.add_argument("--map", required=True, help="a .map file or a benchmark map name")
+    parser.add_argument(
+        "--scen",
+        default=None,
+        help="a .scen file or a short name such as random-1 (default random-1)",
+    )
+    parser.add_argument("--plan", required=True, type=Path, help="the plan file")
+    parser.add_argument("--plan-format", default=None, help="plan file format (default: detect)")
+    parser.add_argument("--data-dir", type=Path, default=None, help="benchmark data folder")
+    add_execution_args(parser)
+    add_json_flag(parser)
+    parser.set_defaults(func=_execute)
+
+
+def _execute(args: argparse.Namespace) -> int:
+    from mapf_gym.maps.benchmarks import resolve_instance
+    from mapf_gym.plan.io import read_plan
+
+    plan = read_plan(args.plan, format=args.plan_format)
+    instance = resolve_instance(
+        args.map, args.scen, agents=plan.num_robots, data_dir=args.data_dir, seed=args.seed
+    )
+    extra = {"map": str(args.map), "plan": str(args.plan), "robots": plan.num_robots}
+    return execute_and_report(plan, instance, args, f"mapf-gym execute: {args.plan.name}", extra)

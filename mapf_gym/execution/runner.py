@@ -1,0 +1,153 @@
+""":func:`execute`: build the ADG, the world and the controller, and run a plan to its end."""
+
+from __future__ import annotations
+
+import time as _time
+from typing import Any
+
+import numpy as np
+
+from mapf_gym.errors import ExecutionError
+from mapf_gym.execution.executor import ADGExecutor
+from mapf_gym.execution.result import ExecutionResult
+from mapf_gym.maps.instance import Instance
+from mapf_gym.plan.types import Plan
+from mapf_gym.robot import RobotModel
+
+
+def make_executor(
+    plan: Plan,
+    instance: Instance,
+    robot: RobotModel | None = None,
+    uncertainty: Any = None,
+    seed: int = 0,
+    *,
+    adg: Any = None,
+    split_moves: bool = True,
+    stall_time: float = 60.0,
+    max_time: float | None = None,
+    record_rate: float | None = None,
+) -> ADGExecutor:
+    """An :class:`ADGExecutor` for a plan, with a fresh world, controller and random stream.
+
+    Args:
+        plan: a plan of any model (standard, rotation, kinodynamic) or read from a file.
+        instance: the instance the plan solves (map, starts, goals, start headings).
+        robot: the robot model (default :class:`~mapf_gym.robot.RobotModel`).
+        uncertainty: an uncertainty model of :mod:`mapf_gym.sim.uncertainty`, or ``None``.
+        seed: seeds the uncertainty model's random stream.
+        adg: a prebuilt ADG of this plan (built with ``split_moves`` when ``None``).
+        split_moves: build the ADG with moves split at edge midpoints.
+        stall_time: seconds without progress before the execution ends as stalled.
+        max_time: simulated seconds before the execution ends as timeout (default: generous,
+            from the plan's length).
+        record_rate: trajectory samples per simulated second, ``None`` not to record.
+
+    Raises:
+        ExecutionError: if the plan and the instance do not have the same robots.
+    """
+    from mapf_gym.adg import build_adg
+    from mapf_gym.sim import MotionController, World
+
+    robot = RobotModel() if robot is None else robot
+    if plan.num_robots != instance.num_robots:
+        raise ExecutionError(
+            f"the plan has {plan.num_robots} robots but the instance has {instance.num_robots}"
+        )
+    if adg is None:
+        adg = build_adg(plan, instance, split_moves=split_moves)
+    world = World(instance.grid, robot=robot)
+    controller = MotionController(robot, instance.num_robots)
+    rng = np.random.default_rng(seed)
+    return ADGExecutor(
+        world,
+        adg,
+        controller,
+        uncertainty,
+        rng,
+        stall_time=stall_time,
+        max_time=max_time,
+        record_rate=record_rate,
+    )
+
+
+def run_executor(
+    ex: ADGExecutor, *, seed: int = 0, started: float | None = None
+) -> ExecutionResult:
+    """Step an executor until it ends and collect its :class:`ExecutionResult`.
+
+    Args:
+        ex: a freshly reset executor.
+        seed: the seed to report in the result.
+        started: ``time.perf_counter()`` at which the wall-clock time starts (default now).
+    """
+    start = _time.perf_counter() if started is None else started
+    step = ex.step
+    while not step():
+        pass
+    wall = _time.perf_counter() - start
+    w = ex.world
+    return ExecutionResult(
+        status=ex.status or "timeout",
+        finish_times=ex.finish_times,
+        contacts=int(w.contacts),
+        wall_contacts=int(w.wall_contacts),
+        min_separation=float(w.min_separation),
+        sim_time=float(w.time),
+        wall_time=wall,
+        steps=ex.steps,
+        num_actions=int(ex.adg.num_actions),
+        features=dict(ex.adg.features()),
+        message=ex.message,
+        stalled_robots=ex.stalled_robots,
+        seed=seed,
+        trajectory=ex.trajectory(),
+    )
+
+
+def execute(
+    plan: Plan,
+    instance: Instance,
+    robot: RobotModel = RobotModel(),  # noqa: B008 - frozen, immutable default
+    uncertainty: Any = None,
+    seed: int = 0,
+    *,
+    record: bool = False,
+    record_rate: float | None = None,
+    stall_time: float = 60.0,
+    max_time: float | None = None,
+    split_moves: bool = True,
+) -> ExecutionResult:
+    """Execute a plan on simulated robots, driven by its ADG, and measure it.
+
+    Args:
+        plan: a plan of any model (standard, rotation, kinodynamic) or read from a file.
+        instance: the instance the plan solves.
+        robot: the robot model.
+        uncertainty: an uncertainty model of :mod:`mapf_gym.sim.uncertainty` (e.g.
+            ``RandomDelay(0.01, 5.0)``), or ``None`` for none.
+        seed: seeds every random choice; the same seed gives the same result bit for bit.
+        record: keep the trajectory (``result.trajectory``).
+        record_rate: trajectory samples per simulated second (default: the control rate).
+        stall_time: seconds without progress before ending as ``"stalled"``.
+        max_time: simulated seconds before ending as ``"timeout"`` (default from the plan).
+        split_moves: split each move at the edge midpoint in the ADG.
+
+    Returns:
+        The :class:`~mapf_gym.execution.ExecutionResult`: AET, makespan, finish times,
+        status, contacts, minimum separation, ADG features, times, optional trajectory.
+    """
+    started = _time.perf_counter()
+    rate = (record_rate or robot.control_rate) if record else None
+    ex = make_executor(
+        plan,
+        instance,
+        robot,
+        uncertainty,
+        seed,
+        split_moves=split_moves,
+        stall_time=stall_time,
+        max_time=max_time,
+        record_rate=rate,
+    )
+    return run_executor(ex, seed=seed, started=started)
