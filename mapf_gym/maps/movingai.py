@@ -84,14 +84,15 @@ def parse_map(text: str, name: str = "", path: PathLike | None = None) -> GridMa
         rows.pop()
     if len(rows) != height:
         raise MapFormatError(f"header says height {height} but {len(rows)} rows follow", path)
-    free = np.zeros((height, width), dtype=bool)
-    for y, raw in enumerate(rows):
-        row = raw.rstrip("\r")
-        line_no = row_start + y + 1
+    rows = [raw.rstrip("\r") for raw in rows]
+    for y, row in enumerate(rows):  # check every row before allocating width x height
         if len(row) != width:
             raise MapFormatError(
-                f"row {y} has {len(row)} characters, expected {width}", path, line_no
+                f"row {y} has {len(row)} characters, expected {width}", path, row_start + y + 1
             )
+    free = np.zeros((height, width), dtype=bool)
+    for y, row in enumerate(rows):
+        line_no = row_start + y + 1
         for x, ch in enumerate(row):
             if ch in PASSABLE_CHARS:
                 free[y, x] = True
