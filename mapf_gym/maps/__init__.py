@@ -1,5 +1,25 @@
 """Grid maps, MAPF instances, MovingAI IO, generators and benchmark lookup."""
 
+from mapf_gym.maps.benchmarks import (
+    ALIASES,
+    BENCHMARK_MAPS,
+    GeneratedMapWarning,
+    MapSource,
+    canonical_name,
+    data_dir,
+    find_scen,
+    load_map,
+    locate_map,
+    resolve_instance,
+)
+from mapf_gym.maps.generators import (
+    empty_map,
+    generate_map,
+    maze_map,
+    random_map,
+    room_map,
+    warehouse_map,
+)
 from mapf_gym.maps.grid import GridMap
 from mapf_gym.maps.instance import Instance, random_instance
 from mapf_gym.maps.movingai import (
@@ -15,6 +35,22 @@ from mapf_gym.maps.movingai import (
 )
 
 __all__ = [
+    "ALIASES",
+    "BENCHMARK_MAPS",
+    "GeneratedMapWarning",
+    "MapSource",
+    "canonical_name",
+    "data_dir",
+    "empty_map",
+    "find_scen",
+    "generate_map",
+    "load_map",
+    "locate_map",
+    "maze_map",
+    "random_map",
+    "resolve_instance",
+    "room_map",
+    "warehouse_map",
     "GridMap",
     "Instance",
     "ScenarioEntry",

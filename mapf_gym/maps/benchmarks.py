@@ -1,0 +1,314 @@
+"""Find the MovingAI benchmark maps and scenarios on disk, or fall back to generated maps.
+
+The data folder is, in order: the ``data_dir`` argument, the environment variable
+``MAPF_GYM_DATA``, or the per-user cache ``$XDG_CACHE_HOME/mapf-gym`` (default
+``~/.cache/mapf-gym``), where ``mapf-gym data fetch`` puts the official archives. Both the
+layout ``maps/<name>.map`` + ``scens/<name>-random-<N>.scen`` and the layout of the unpacked
+MovingAI archives (``mapf-map/<name>.map``, ``scen-random/...``, ``scen-even/...``) are
+found; any other layout is searched recursively for the file name.
+
+When a benchmark map is missing, :func:`load_map` generates the map of the same family
+(see :mod:`mapf_gym.maps.generators`) and warns with :class:`GeneratedMapWarning`;
+:func:`locate_map` tells callers beforehand whether that will happen.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from mapf_gym.errors import ConfigError, DataNotFoundError
+from mapf_gym.maps.generators import generate_map, is_generatable, needs_seed
+from mapf_gym.maps.grid import GridMap
+from mapf_gym.maps.instance import Instance, random_instance
+from mapf_gym.maps.movingai import instance_from_entries, read_map, read_scen
+
+PathLike = str | os.PathLike[str]
+
+#: The six benchmark maps mapf-gym uses, by canonical MovingAI name.
+BENCHMARK_MAPS: tuple[str, ...] = (
+    "empty-32-32",
+    "random-64-64-10",
+    "room-64-64-16",
+    "den312d",
+    "maze-32-32-4",
+    "warehouse-10-20-10-2-1",
+)
+#: Short aliases of the benchmark maps.
+ALIASES: dict[str, str] = {
+    "empty": "empty-32-32",
+    "random": "random-64-64-10",
+    "room": "room-64-64-16",
+    "den312d": "den312d",
+    "maze": "maze-32-32-4",
+    "warehouse": "warehouse-10-20-10-2-1",
+}
+#: Environment variable naming the data folder.
+DATA_ENV = "MAPF_GYM_DATA"
+#: Seed used for generated fallback maps unless the caller passes another.
+FALLBACK_SEED = 0
+
+_MAP_DIRS = ("maps", "mapf-map", "map", ".")
+_SCEN_DIRS = {
+    "random": ("scens", "scen-random", "mapf-scen-random/scen-random", "scen", "."),
+    "even": ("scens", "scen-even", "mapf-scen-even/scen-even", "scen", "."),
+}
+_SCEN_SHORT = re.compile(r"(random|even)-(\d+)")
+_HOW_TO_GET = (
+    "run `mapf-gym data fetch` to download the MovingAI benchmark, or set "
+    f"{DATA_ENV} to a folder that holds it"
+)
+
+
+class GeneratedMapWarning(UserWarning):
+    """A benchmark map or scenario was not on disk, so a generated substitute is used."""
+
+
+@dataclass(frozen=True)
+class MapSource:
+    """Where a map comes from.
+
+    Attributes:
+        name: the map's canonical name (file name without ``.map``).
+        path: the ``.map`` file, or ``None`` when the map will be generated.
+        generated: True when the map is not on disk and will be generated.
+    """
+
+    name: str
+    path: Path | None
+    generated: bool
+
+
+def canonical_name(name: str) -> str:
+    """The canonical map name of an alias (``"warehouse"`` -> ``"warehouse-10-20-10-2-1"``).
+
+    Other names are returned unchanged (without a ``.map`` suffix).
+
+    >>> canonical_name("room")
+    'room-64-64-16'
+    """
+    text = str(name).strip().removesuffix(".map")
+    return ALIASES.get(text.lower(), text)
+
+
+def data_dir(data_dir: PathLike | None = None) -> Path:
+    """The benchmark data folder: the argument, else ``$MAPF_GYM_DATA``, else the user cache.
+
+    The folder need not exist.
+    """
+    if data_dir is not None:
+        return Path(data_dir).expanduser()
+    env = os.environ.get(DATA_ENV, "").strip()
+    if env:
+        return Path(env).expanduser()
+    cache = os.environ.get("XDG_CACHE_HOME", "").strip()
+    base = Path(cache).expanduser() if cache else Path.home() / ".cache"
+    return base / "mapf-gym"
+
+
+_root = data_dir  # reachable inside functions whose ``data_dir`` parameter shadows it
+
+
+def _find_file(root: Path, file_name: str, subdirs: tuple[str, ...]) -> Path | None:
+    """``root/<subdir>/<file_name>`` for the first subdir that has it, else a recursive hit."""
+    if not root.is_dir():
+        return None
+    for sub in subdirs:
+        candidate = root / sub / file_name
+        if candidate.is_file():
+            return candidate
+    hits = sorted(p for p in root.rglob(file_name) if p.is_file())
+    return hits[0] if hits else None
+
+
+def _looks_like_path(text: str) -> bool:
+    return os.sep in text or "/" in text or text.endswith((".map", ".scen"))
+
+
+def locate_map(
+    name_or_path: PathLike, data_dir: PathLike | None = None, *, allow_generated: bool = True
+) -> MapSource:
+    """Find a map file, or decide to generate it.
+
+    Args:
+        name_or_path: a ``.map`` file, or a benchmark name or alias (``"warehouse"``).
+        data_dir: the data folder (see :func:`data_dir`).
+        allow_generated: allow a generated substitute when the file is missing.
+
+    Raises:
+        DataNotFoundError: if a given path does not exist, or the map is not on disk and
+            cannot (or may not) be generated; the message tells how to get the data.
+    """
+    text = os.fspath(name_or_path)
+    path = Path(text).expanduser()
+    if path.is_file():
+        return MapSource(path.name.removesuffix(".map"), path, False)
+    if _looks_like_path(text) and not (path.parent == Path(".") and text.endswith(".map")):
+        raise DataNotFoundError(f"map file {text!r} does not exist")
+    name = canonical_name(text)
+    root = _root(data_dir)
+    found = _find_file(root, f"{name}.map", _MAP_DIRS)
+    if found is not None:
+        return MapSource(name, found, False)
+    if allow_generated and is_generatable(name):
+        return MapSource(name, None, True)
+    why = "cannot be generated" if not is_generatable(name) else "generation is disabled"
+    raise DataNotFoundError(f"map {name!r} is not in {root} and {why}; {_HOW_TO_GET}")
+
+
+def load_map(
+    name_or_path: PathLike,
+    data_dir: PathLike | None = None,
+    *,
+    allow_generated: bool = True,
+    seed: int = FALLBACK_SEED,
+) -> GridMap:
+    """Load a map file or benchmark map, generating a substitute when the data is missing.
+
+    Args:
+        name_or_path: a ``.map`` file, or a benchmark name or alias.
+        data_dir: the data folder (see :func:`data_dir`).
+        allow_generated: if False, a missing map raises instead of being generated.
+        seed: seed of a generated random/room/maze substitute.
+
+    Warns:
+        GeneratedMapWarning: when the map is generated (its ``name`` is still the
+            benchmark name; use :func:`locate_map` to know in advance).
+
+    Raises:
+        DataNotFoundError: see :func:`locate_map`.
+        MapFormatError: if the file is malformed.
+    """
+    source = locate_map(name_or_path, data_dir, allow_generated=allow_generated)
+    if source.path is not None:
+        return read_map(source.path)
+    return _generated_map(source.name, _root(data_dir), seed, stacklevel=3)
+
+
+def _generated_map(name: str, root: Path, seed: int, stacklevel: int) -> GridMap:
+    seeded = f" with seed {seed}" if needs_seed(name) else ""
+    warnings.warn(
+        f"benchmark map {name!r} not found in {root}; using a generated map of the "
+        f"same family{seeded} ({_HOW_TO_GET})",
+        GeneratedMapWarning,
+        stacklevel=stacklevel,
+    )
+    return generate_map(name, seed=seed)
+
+
+def _parse_scen_short(scen: str) -> tuple[str, int]:
+    m = _SCEN_SHORT.fullmatch(scen.strip().lower())
+    if m is None:
+        raise ConfigError(
+            f"scenario {scen!r} is neither a file nor a short name like 'random-1' or 'even-3'"
+        )
+    return m.group(1), int(m.group(2))
+
+
+def find_scen(map_name: str, scen: PathLike = "random-1", data_dir: PathLike | None = None) -> Path:
+    """Find a scenario file: ``scen`` is a path, or a short name (``random-1``, ``even-3``).
+
+    A bare file name (``warehouse-10-20-10-2-1-even-3.scen``) that is not in the current
+    folder is looked up in the data folder.
+
+    Raises:
+        DataNotFoundError: if the file does not exist; the message tells how to get it.
+        ConfigError: if ``scen`` is neither a file nor a short name.
+    """
+    return _find_scen(map_name, os.fspath(scen), _root(data_dir), ())
+
+
+def _find_scen(map_name: str, text: str, root: Path, near: tuple[Path, ...]) -> Path:
+    """:func:`find_scen`, also trying the scenario folders next to the ``near`` folders."""
+    path = Path(text).expanduser()
+    if path.is_file():
+        return path
+    if _looks_like_path(text):
+        if not (path.parent == Path(".") and text.endswith(".scen")):
+            raise DataNotFoundError(f"scenario file {text!r} does not exist")
+        file_name, subdirs = text, _SCEN_DIRS["random"] + _SCEN_DIRS["even"]
+    else:
+        kind, number = _parse_scen_short(text)
+        file_name = f"{canonical_name(map_name)}-{kind}-{number}.scen"
+        subdirs = _SCEN_DIRS[kind]
+    found = _find_file(root, file_name, subdirs)
+    for folder in near:
+        for sub in subdirs:
+            if found is None and (folder / sub / file_name).is_file():
+                found = folder / sub / file_name
+    if found is None:
+        raise DataNotFoundError(f"scenario {file_name} is not in {root}; {_HOW_TO_GET}")
+    return found
+
+
+def resolve_instance(
+    map: PathLike,
+    scen: PathLike | None = None,
+    agents: int | None = None,
+    data_dir: PathLike | None = None,
+    seed: int | None = None,
+) -> Instance:
+    """Build the instance the CLI asks for.
+
+    Args:
+        map: a ``.map`` file, or a benchmark name or alias.
+        scen: a ``.scen`` file, or a short name (``random-1``, ``even-3``); ``None`` means
+            ``random-1``. Short names are looked up in the data folder, then next to a
+            given map file (its folder and that folder's parent, in the layouts above).
+        agents: use the first ``agents`` entries of the scenario (all if ``None``).
+        data_dir: the data folder (see :func:`data_dir`).
+        seed: seed of generated substitutes (map and random instance); ``None`` means
+            :data:`FALLBACK_SEED`, so runs stay reproducible.
+
+    When the map is generated (no data on disk) and the scenario, given by short name, is
+    not on disk either, a random instance of ``agents`` robots is drawn from ``seed``
+    instead, with a :class:`GeneratedMapWarning`.
+
+    Raises:
+        DataNotFoundError: if a needed file is missing and no substitute applies.
+        MapFormatError, ScenarioFormatError: for malformed files (naming file and line) or a
+            scenario that does not fit its map or has fewer than ``agents`` entries.
+        ConfigError: for a negative ``agents``, or a random instance without ``agents``.
+    """
+    if agents is not None and (int(agents) != agents or agents < 0):
+        raise ConfigError(f"agents must be a non-negative integer, got {agents!r}")
+    seed = FALLBACK_SEED if seed is None else int(seed)
+    source = locate_map(map, data_dir)
+    if source.path is None:
+        grid = _generated_map(source.name, _root(data_dir), seed, stacklevel=3)
+        near: tuple[Path, ...] = ()
+    else:
+        grid = read_map(source.path)
+        near = (source.path.parent, source.path.parent.parent)
+    scen_text = "random-1" if scen is None else os.fspath(scen)
+    try:
+        scen_path = _find_scen(source.name, scen_text, _root(data_dir), near)
+    except DataNotFoundError:
+        if not source.generated or _looks_like_path(scen_text):
+            raise
+        return _random_fallback(grid, scen_text, agents, seed)
+    entries = read_scen(scen_path)
+    k = len(entries) if agents is None else int(agents)
+    label = f"{scen_path.name.removesuffix('.scen')}:{k}"
+    return instance_from_entries(grid, entries, k, path=scen_path, name=label)
+
+
+def _random_fallback(grid: GridMap, scen: str, agents: int | None, seed: int) -> Instance:
+    if agents is None:
+        raise ConfigError(
+            f"scenario {scen!r} of generated map {grid.name!r} is not on disk, so a random "
+            "instance is drawn instead: pass the number of agents"
+        )
+    warnings.warn(
+        f"scenario {grid.name}-{scen} not found; drawing a random instance of {agents} "
+        f"agents on the generated map with seed {seed} ({_HOW_TO_GET})",
+        GeneratedMapWarning,
+        stacklevel=3,
+    )
+    inst = random_instance(grid, int(agents), np.random.default_rng(seed))
+    return Instance(grid, inst.starts, inst.goals, name=f"{grid.name}-generated-{seed}:{agents}")

@@ -1,0 +1,186 @@
+import shutil
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mapf_gym.errors import ConfigError, DataNotFoundError, ScenarioFormatError
+from mapf_gym.maps import (
+    ALIASES,
+    BENCHMARK_MAPS,
+    GeneratedMapWarning,
+    canonical_name,
+    data_dir,
+    find_scen,
+    generate_map,
+    load_map,
+    locate_map,
+    read_map,
+    resolve_instance,
+)
+
+
+@pytest.fixture
+def no_data(tmp_path, monkeypatch):
+    """An empty data folder selected through MAPF_GYM_DATA."""
+    empty = tmp_path / "empty-data"
+    monkeypatch.setenv("MAPF_GYM_DATA", str(empty))
+    return empty
+
+
+@pytest.fixture
+def archive_layout(tmp_path, movingai):
+    """A data folder laid out like the unpacked MovingAI archives (a few files)."""
+    root = tmp_path / "official"
+    (root / "mapf-map").mkdir(parents=True)
+    (root / "scen-random").mkdir()
+    (root / "scen-even").mkdir()
+    for name in ("maze-32-32-4", "den312d"):
+        shutil.copy(movingai / "maps" / f"{name}.map", root / "mapf-map")
+        shutil.copy(movingai / "scens" / f"{name}-random-1.scen", root / "scen-random")
+        shutil.copy(movingai / "scens" / f"{name}-even-2.scen", root / "scen-even")
+    return root
+
+
+def test_data_dir_precedence(tmp_path, monkeypatch):
+    monkeypatch.delenv("MAPF_GYM_DATA", raising=False)
+    monkeypatch.delenv("XDG_CACHE_HOME", raising=False)
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert data_dir() == tmp_path / "home" / ".cache" / "mapf-gym"
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert data_dir() == tmp_path / "xdg" / "mapf-gym"
+    monkeypatch.setenv("MAPF_GYM_DATA", str(tmp_path / "env"))
+    assert data_dir() == tmp_path / "env"
+    assert data_dir(tmp_path / "arg") == tmp_path / "arg"
+    assert data_dir(str(tmp_path / "arg2")) == tmp_path / "arg2"
+
+
+def test_aliases():
+    assert set(ALIASES.values()) == set(BENCHMARK_MAPS) and len(BENCHMARK_MAPS) == 6
+    for alias, name in ALIASES.items():
+        assert canonical_name(alias) == name and canonical_name(name) == name
+    assert canonical_name("Warehouse") == "warehouse-10-20-10-2-1"
+    assert canonical_name("maze-32-32-2.map") == "maze-32-32-2"
+
+
+def test_shared_layout_by_name_and_alias(movingai):
+    for alias, name in ALIASES.items():
+        src = locate_map(alias, movingai)
+        assert src.path == movingai / "maps" / f"{name}.map" and not src.generated
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            g = load_map(alias, movingai)
+        assert g == read_map(src.path) and g.name == name
+    assert find_scen("room", "even-3", movingai) == movingai / "scens" / "room-64-64-16-even-3.scen"
+    assert find_scen("room-64-64-16", "random-25", movingai).name == "room-64-64-16-random-25.scen"
+
+
+def test_archive_layout_and_recursive_search(archive_layout, tmp_path):
+    assert (
+        locate_map("maze", archive_layout).path == archive_layout / "mapf-map" / "maze-32-32-4.map"
+    )
+    assert find_scen("maze", "even-2", archive_layout).parent.name == "scen-even"
+    assert find_scen("den312d", "random-1", archive_layout).parent.name == "scen-random"
+    nested = tmp_path / "nested"
+    shutil.copytree(archive_layout, nested / "deep" / "er")
+    assert locate_map("den312d", nested).path.name == "den312d.map"
+    assert find_scen("maze", "random-1", nested).name == "maze-32-32-4-random-1.scen"
+    bare = find_scen("maze", "maze-32-32-4-even-2.scen", archive_layout)
+    assert bare.parent.name == "scen-even"
+
+
+def test_paths_accepted_and_missing_paths_rejected(movingai, tmp_path):
+    path = movingai / "maps" / "empty-32-32.map"
+    assert locate_map(path).path == path and load_map(str(path)).name == "empty-32-32"
+    with pytest.raises(DataNotFoundError, match="does not exist"):
+        locate_map(tmp_path / "nope" / "x.map")
+    with pytest.raises(DataNotFoundError, match="does not exist"):
+        find_scen("maze", tmp_path / "x.scen")
+    with pytest.raises(ConfigError, match="short name"):
+        find_scen("maze", "random-one", movingai)
+
+
+def test_fallback_generates_and_warns(no_data):
+    src = locate_map("warehouse")
+    assert src.generated and src.path is None and src.name == "warehouse-10-20-10-2-1"
+    with pytest.warns(GeneratedMapWarning, match="warehouse-10-20-10-2-1.*mapf-gym data fetch"):
+        g = load_map("warehouse")
+    assert g == generate_map("warehouse-10-20-10-2-1") and g.name == "warehouse-10-20-10-2-1"
+    with pytest.warns(GeneratedMapWarning, match="seed 5"):
+        r = load_map("room", seed=5)
+    assert r == generate_map("room-64-64-16", seed=5)
+    with pytest.raises(DataNotFoundError, match="generation is disabled"):
+        load_map("maze", allow_generated=False)
+
+
+def test_den312d_without_data(no_data):
+    with pytest.raises(DataNotFoundError) as info:
+        load_map("den312d")
+    assert "mapf-gym data fetch" in str(info.value) and "MAPF_GYM_DATA" in str(info.value)
+    with pytest.raises(DataNotFoundError):
+        resolve_instance("den312d", agents=5)
+
+
+def test_fallback_matches_real_when_deterministic(movingai, no_data):
+    with pytest.warns(GeneratedMapWarning):
+        assert load_map("empty") == load_map("empty", movingai)
+
+
+def test_resolve_instance_from_data(movingai):
+    inst = resolve_instance("warehouse", "random-2", 50, data_dir=movingai)
+    assert inst.num_robots == 50 and inst.name == "warehouse-10-20-10-2-1-random-2:50"
+    full = resolve_instance("empty", data_dir=movingai)  # random-1, all entries
+    assert full.num_robots == 512 and full.name == "empty-32-32-random-1:512"
+    scen = movingai / "scens" / "maze-32-32-4-even-4.scen"
+    by_path = resolve_instance(movingai / "maps" / "maze-32-32-4.map", scen, 10)
+    assert by_path.num_robots == 10 and by_path.name == "maze-32-32-4-even-4:10"
+    with pytest.raises(ScenarioFormatError, match="asked for 600 robots") as info:
+        resolve_instance("empty", "random-1", 600, data_dir=movingai)
+    assert info.value.path.endswith("empty-32-32-random-1.scen")
+    with pytest.raises(ConfigError):
+        resolve_instance("empty", agents=-1, data_dir=movingai)
+
+
+def test_resolve_instance_scen_next_to_map_file(archive_layout, no_data):
+    inst = resolve_instance(archive_layout / "mapf-map" / "maze-32-32-4.map", "even-2", 5)
+    assert inst.name == "maze-32-32-4-even-2:5"
+    with pytest.raises(DataNotFoundError, match="maze-32-32-4-even-9.scen"):
+        resolve_instance(archive_layout / "mapf-map" / "maze-32-32-4.map", "even-9", 5)
+
+
+def test_resolve_instance_scen_errors_name_file_and_line(movingai, tmp_path):
+    bad = tmp_path / "bad.scen"
+    text = (movingai / "scens" / "maze-32-32-4-even-1.scen").read_text().splitlines()
+    text[3] = text[3].replace("\t", " ", 1) + "\textra"
+    bad.write_text("\n".join(text) + "\n")
+    with pytest.raises(ScenarioFormatError) as info:
+        resolve_instance("maze", bad, 5, data_dir=movingai)
+    assert info.value.path == str(bad) and info.value.line == 4
+
+
+def test_resolve_instance_random_fallback(no_data):
+    with pytest.warns(GeneratedMapWarning) as record:
+        a = resolve_instance("random", None, 20, seed=3)
+    messages = " ".join(str(w.message) for w in record)
+    assert "random instance of 20 agents" in messages and "seed 3" in messages
+    with pytest.warns(GeneratedMapWarning):
+        b = resolve_instance("random", "even-1", 20, seed=3)
+    with pytest.warns(GeneratedMapWarning):
+        c = resolve_instance("random", None, 20, seed=4)
+    assert a.num_robots == 20 and np.array_equal(a.starts, b.starts)
+    assert not np.array_equal(a.starts, c.starts)
+    assert a.name == "random-64-64-10-generated-3:20"
+    with pytest.warns(GeneratedMapWarning), pytest.raises(ConfigError, match="number of agents"):
+        resolve_instance("maze")
+    with pytest.warns(GeneratedMapWarning), pytest.raises(DataNotFoundError):
+        resolve_instance("maze", Path("missing") / "x.scen", 3)
+
+
+def test_generated_map_with_real_scen_file(movingai, no_data):
+    scen = movingai / "scens" / "warehouse-10-20-10-2-1-even-1.scen"
+    with pytest.warns(GeneratedMapWarning):
+        inst = resolve_instance("warehouse", scen, 30)
+    assert inst.num_robots == 30 and inst.grid == read_map(
+        movingai / "maps" / "warehouse-10-20-10-2-1.map"
+    )
