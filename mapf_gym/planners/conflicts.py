@@ -1,0 +1,249 @@
+"""Conflict detection between grid paths (standard and rotation models).
+
+Paths here are int arrays of flat cells ``y * width + x``, one per timestep from time 0 to
+arrival; after arrival a robot stays at its last cell forever (the goal rule). Two robots
+conflict when:
+
+* **vertex** (``k = 0``) / **k-robust**: robot ``a`` is at cell ``c`` at time ``t_a`` and robot
+  ``b`` at ``c`` at time ``t_b`` with ``|t_a - t_b| <= k``;
+* **target**: the same, where ``a`` is already parked at its goal (``t_a`` after its arrival;
+  CBS resolves it by making ``a`` arrive after ``t_a`` or keeping ``b`` off ``c`` at ``t_b``);
+* **edge** (swap): ``a`` moves ``c -> c2`` while ``b`` moves ``c2 -> c``, both leaving at ``t``.
+
+:func:`find_conflicts` scans a whole set of paths (all or only the earliest conflict),
+:func:`first_conflict` checks one pair, and :class:`ConflictIndex` answers "which robots does
+robot ``i`` conflict with" fast for planners that change one path at a time (PBS, LNS).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+_OPEN = np.int64(2**40)  # end time of a robot's final (parked) run
+
+
+@dataclass(frozen=True)
+class Conflict:
+    """One conflict between robots ``a`` and ``b``.
+
+    Attributes:
+        kind: ``"vertex"`` (includes k-robust), ``"target"`` or ``"edge"``.
+        a: first robot (for ``"target"``: the robot parked at its goal).
+        b: second robot.
+        cell: the shared cell (vertex/target), or the cell ``a`` leaves (edge).
+        cell2: equal to ``cell`` (vertex/target), or the cell ``a`` enters (edge).
+        t_a: time ``a`` is at ``cell`` (vertex/target) or leaves it (edge).
+        t_b: time ``b`` is at ``cell`` (vertex/target) or leaves ``cell2`` (edge; = ``t_a``).
+    """
+
+    kind: str
+    a: int
+    b: int
+    cell: int
+    cell2: int
+    t_a: int
+    t_b: int
+
+    @property
+    def time(self) -> int:
+        """Earliest time involved (conflicts are ordered by it)."""
+        return min(self.t_a, self.t_b)
+
+
+def _runs(paths: Sequence[np.ndarray]) -> tuple[np.ndarray, ...]:
+    agents, cells, starts, ends = [], [], [], []
+    for i, p in enumerate(paths):
+        p = np.asarray(p, dtype=np.int64)
+        change = np.flatnonzero(p[1:] != p[:-1]) + 1
+        first = np.concatenate(([0], change))
+        end = np.concatenate((change - 1, [_OPEN]))
+        agents.append(np.full(len(first), i, np.int64))
+        cells.append(p[first])
+        starts.append(first.astype(np.int64))
+        ends.append(end.astype(np.int64))
+    return tuple(np.concatenate(x) for x in (agents, cells, starts, ends))
+
+
+@nb.njit(cache=True)
+def _vertex_scan(agent, cell, start, end, k, limit):
+    order = np.argsort(cell * (1 << 22) + start, kind="mergesort")
+    n = len(order)
+    out = np.empty((min(limit, 1 << 16), 6), np.int64)
+    m = 0
+    for ii in range(n):
+        i = order[ii]
+        for jj in range(ii + 1, n):
+            j = order[jj]
+            if cell[j] != cell[i] or start[j] > end[i] + k:
+                break
+            if agent[j] == agent[i]:
+                continue
+            tb = start[j]
+            ta = start[i] if start[i] > tb - k else tb - k
+            target = 1 if (end[i] == _OPEN and ta > start[i]) else 0
+            if m == out.shape[0]:
+                if m >= limit:
+                    return out[:m]
+                bigger = np.empty((2 * m, 6), np.int64)
+                bigger[:m] = out
+                out = bigger
+            out[m, 0] = agent[i]
+            out[m, 1] = agent[j]
+            out[m, 2] = cell[i]
+            out[m, 3] = ta
+            out[m, 4] = tb
+            out[m, 5] = target
+            m += 1
+    return out[:m]
+
+
+def _edge_conflicts(paths: Sequence[np.ndarray]) -> list[Conflict]:
+    keys, agents, frm = [], [], []
+    for i, p in enumerate(paths):
+        p = np.asarray(p, dtype=np.int64)
+        j = np.flatnonzero(p[1:] != p[:-1])
+        a, b = p[j], p[j + 1]
+        keys.append(np.stack([j, np.minimum(a, b), np.maximum(a, b)], axis=1))
+        agents.append(np.full(len(j), i, np.int64))
+        frm.append(a)
+    if not keys:
+        return []
+    key, agent, src = np.concatenate(keys), np.concatenate(agents), np.concatenate(frm)
+    order = np.lexsort((key[:, 2], key[:, 1], key[:, 0]))
+    key, agent, src = key[order], agent[order], src[order]
+    same = np.flatnonzero(np.all(key[1:] == key[:-1], axis=1) & (src[1:] != src[:-1]))
+    out = []
+    for j in same.tolist():
+        t, u = int(key[j, 0]), int(src[j])
+        v = int(key[j, 1] + key[j, 2] - u)
+        out.append(Conflict("edge", int(agent[j]), int(agent[j + 1]), u, v, t, t))
+    return out
+
+
+def find_conflicts(
+    paths: Sequence[np.ndarray], k: int = 0, first_only: bool = False, limit: int = 10**6
+) -> list[Conflict]:
+    """Every conflict between the given cell paths, earliest first.
+
+    Args:
+        paths: per robot, int flat cells at times ``0..arrival`` (e.g. ``GridPath.cells``).
+        k: robustness (timesteps).
+        first_only: return at most the earliest conflict.
+        limit: stop collecting vertex conflicts after this many.
+
+    Returns:
+        Conflicts sorted by (time, a, b); each pair of runs in one cell is reported once.
+
+    >>> find_conflicts([np.array([0, 1, 2]), np.array([2, 1, 0])])[0]
+    Conflict(kind='vertex', a=0, b=1, cell=1, cell2=1, t_a=1, t_b=1)
+    >>> [c.kind for c in find_conflicts([np.array([0, 1]), np.array([1, 0])])]
+    ['edge']
+    >>> find_conflicts([np.array([0, 1]), np.array([2, 1])], k=1)[0].kind
+    'vertex'
+    """
+    if len(paths) < 2:
+        return []
+    agent, cell, start, end = _runs(paths)
+    rows = _vertex_scan(agent, cell, start, end, int(k), int(limit))
+    out = [
+        Conflict("target" if r[5] else "vertex", int(r[0]), int(r[1]), int(r[2]), int(r[2]),
+                 int(r[3]), int(r[4]))
+        for r in rows.tolist()
+    ]  # fmt: skip
+    out.extend(_edge_conflicts(paths))
+    out.sort(key=lambda c: (c.time, c.a, c.b, c.kind))
+    return out[:1] if first_only else out
+
+
+def first_conflict(path_a: np.ndarray, path_b: np.ndarray, k: int = 0) -> Conflict | None:
+    """The earliest conflict between two cell paths (robots 0 and 1), or ``None``."""
+    found = find_conflicts([path_a, path_b], k, first_only=True)
+    return found[0] if found else None
+
+
+class ConflictIndex:
+    """Padded cell matrix of every robot's current path, for per-robot conflict queries.
+
+    Args:
+        num_agents: number of robots.
+        k: robustness (timesteps).
+        goals: flat goal cell per robot (rows start as "parked at goal" until set).
+
+    >>> idx = ConflictIndex(2, 0, np.array([2, 0]))
+    >>> idx.set(0, np.array([0, 1, 2])); idx.set(1, np.array([2, 1, 0]))
+    >>> idx.conflicting(0)
+    (array([1]), array([1]))
+    """
+
+    def __init__(self, num_agents: int, k: int, goals: np.ndarray):
+        self.k = int(k)
+        self.num_agents = num_agents
+        self.horizon = 16
+        self.cells = np.repeat(np.asarray(goals, np.int64)[:, None], self.horizon, axis=1)
+        self.objects: list[object | None] = [None] * num_agents
+        self.lengths = np.ones(num_agents, np.int64)
+
+    def _grow(self, length: int) -> None:
+        need = length + self.k + 2
+        if need <= self.horizon:
+            return
+        new = max(need, self.horizon + self.horizon // 2)
+        ext = np.repeat(self.cells[:, -1:], new - self.horizon, axis=1)
+        self.cells = np.concatenate([self.cells, ext], axis=1)
+        self.horizon = new
+
+    def set(self, agent: int, cells: np.ndarray, obj: object | None = None) -> None:
+        """Store robot ``agent``'s cell path (``obj``: the path object, for :meth:`sync`)."""
+        n = len(cells)
+        self._grow(n)
+        self.cells[agent, :n] = cells
+        self.cells[agent, n:] = cells[-1]
+        self.lengths[agent] = n
+        self.objects[agent] = obj
+
+    def sync(self, paths: Sequence[object]) -> None:
+        """Update the rows whose path object differs from ``paths[i]`` (needs ``.cells``)."""
+        for i, p in enumerate(paths):
+            if self.objects[i] is not p:
+                self.set(i, p.cells, p)  # type: ignore[attr-defined]
+
+    def conflicting(
+        self, agent: int, candidates: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Robots whose path conflicts with ``agent``'s, and the earliest conflict time each.
+
+        Args:
+            agent: the robot.
+            candidates: robots to check (default: all others).
+
+        Returns:
+            ``(robots, times)`` int arrays, robots ascending.
+        """
+        if candidates is None:
+            candidates = np.arange(self.num_agents)
+        candidates = np.asarray(candidates, np.int64)
+        candidates = candidates[candidates != agent]
+        if len(candidates) == 0:
+            return candidates, candidates.copy()
+        big = np.iinfo(np.int64).max
+        row = self.cells[agent]
+        other = self.cells[candidates]
+        best = np.full(len(candidates), big, np.int64)
+        width = self.horizon
+        for d in range(-self.k, self.k + 1):
+            # agent at time t, other at time t + d
+            lo, hi = max(0, -d), width - max(0, d)
+            hit = other[:, lo + d : hi + d] == row[lo:hi]
+            any_hit = hit.any(axis=1)
+            t = np.argmax(hit, axis=1) + lo + min(d, 0)
+            best = np.where(any_hit, np.minimum(best, t), best)
+        moved = row[1:] != row[:-1]
+        swap = (other[:, :-1] == row[1:]) & (other[:, 1:] == row[:-1]) & moved
+        any_swap = swap.any(axis=1)
+        best = np.where(any_swap, np.minimum(best, np.argmax(swap, axis=1)), best)
+        sel = best < big
+        return candidates[sel], best[sel]

@@ -1,0 +1,418 @@
+"""The shared single-agent low level: numba space-time A* over a grid model's state graph.
+
+Every grid planner (PP, PBS, CBS, LNS) calls :meth:`GridSolver.plan` with a
+:class:`~mapf_gym.planners.constraints.ConstraintTable`. The search is an exact A* over
+``(state, time)`` with unit-cost actions (so ``g`` is the time), where the state is a cell
+(standard model) or ``cell * 4 + heading`` (rotation model). Properties:
+
+* **optimal**: it returns a minimum-arrival-time path that respects every hard entry of the
+  table and the goal rule (the robot stays at its goal forever after arriving); among those,
+  it prefers fewer soft conflicts (then later arrival of ties is broken towards larger ``g``).
+* **complete and terminating**: after ``table.static_time()`` nothing changes, so time is
+  collapsed there; the state space is finite and an exhausted search proves that no path
+  exists under the table (status ``"infeasible"``).
+* **start rule**: every robot sits at its start at time 0, so no other robot may be there at
+  times ``0..k``; the search prunes those states (sound: every valid plan obeys it).
+* **time-bounded**: ``deadline`` (``time.perf_counter()`` seconds) or ``max_expansions``
+  stop it with status ``"timeout"``.
+
+The heuristic is the exact BFS distance of :mod:`mapf_gym.planners.heuristics`, raised to the
+earliest time the goal is free for good (``table.goal_last(goal) + 1``).
+
+Other models (e.g. kinodynamic SIPP) implement :class:`SingleAgentSolver` with their own table
+type that offers the same ``reserve`` / ``release`` methods, so PP and PBS run on them unchanged.
+"""
+
+from __future__ import annotations
+
+import time
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any
+
+import numba as nb
+import numpy as np
+
+from mapf_gym.maps.instance import Instance
+from mapf_gym.planners.constraints import NEVER, ConstraintTable, GridPath
+from mapf_gym.planners.heuristics import UNREACHABLE, DistanceCache
+
+#: Outcome statuses of a single-agent search.
+FOUND, INFEASIBLE, TIMEOUT = "found", "infeasible", "timeout"
+
+
+@dataclass(frozen=True)
+class SearchOutcome:
+    """Result of one single-agent search.
+
+    Attributes:
+        path: the path found (model-specific type with a ``cost`` attribute), or ``None``.
+        status: ``"found"``, ``"infeasible"`` (no path exists under the constraints) or
+            ``"timeout"`` (deadline or expansion budget hit).
+        expanded: search nodes expanded.
+    """
+
+    path: Any
+    status: str
+    expanded: int = 0
+
+
+class SingleAgentSolver(ABC):
+    """The single-agent planner of one model on one instance (what high levels call).
+
+    Attributes:
+        calls: number of :meth:`plan` calls so far.
+        expanded: total nodes expanded so far.
+    """
+
+    def __init__(self) -> None:
+        self.calls = 0
+        self.expanded = 0
+
+    @abstractmethod
+    def new_table(self) -> Any:
+        """A fresh, empty constraint/reservation table for :meth:`plan`.
+
+        The table must offer ``reserve(path)`` and ``release(path)`` (block / unblock another
+        robot's path including its stay at the goal).
+        """
+
+    @abstractmethod
+    def plan(
+        self,
+        agent: int,
+        table: Any,
+        *,
+        deadline: float | None = None,
+        max_expansions: int | None = None,
+    ) -> SearchOutcome:
+        """Plan robot ``agent`` from its start to its goal under ``table``."""
+
+    @abstractmethod
+    def shortest_cost(self, agent: int) -> float:
+        """Cost of the robot's path when nobody else is around (a lower bound)."""
+
+    def stats(self) -> dict[str, int]:
+        """Counters for :attr:`PlanResult.stats`."""
+        return {"low_level_calls": self.calls, "expanded": self.expanded}
+
+
+@nb.njit(cache=True)
+def _push(hkey, hnode, size, key, node):
+    i = size
+    hkey[i] = key
+    hnode[i] = node
+    while i > 0:
+        p = (i - 1) >> 1
+        if hkey[p] <= hkey[i]:
+            break
+        hkey[p], hkey[i] = hkey[i], hkey[p]
+        hnode[p], hnode[i] = hnode[i], hnode[p]
+        i = p
+
+
+@nb.njit(cache=True)
+def _pop(hkey, hnode, size):
+    node = hnode[0]
+    size -= 1
+    hkey[0] = hkey[size]
+    hnode[0] = hnode[size]
+    i = 0
+    while True:
+        lc = 2 * i + 1
+        if lc >= size:
+            break
+        m = lc
+        if lc + 1 < size and hkey[lc + 1] < hkey[lc]:
+            m = lc + 1
+        if hkey[i] <= hkey[m]:
+            break
+        hkey[m], hkey[i] = hkey[i], hkey[m]
+        hnode[m], hnode[i] = hnode[i], hnode[m]
+        i = m
+    return node
+
+
+@nb.njit(cache=True)
+def _astar(
+    start, goal, nh, nbr, hdist, occ, edge, park, socc, sedge, spark, use_soft,
+    t_static, goal_last, budget, mark, bestc, sbestg, gen, start_owner, agent, k,
+):  # fmt: skip
+    """Space-time A*. Returns (code, states, expanded); code 0 found, 1 infeasible, 2 budget."""
+    nst = nbr.shape[0] * nh
+    t_occ = occ.shape[0]
+    t_soft = socc.shape[0]
+    seen = 2 * gen
+    closed = 2 * gen + 1
+    cap = 1 << 12
+    n_state = np.empty(cap, np.int64)
+    n_g = np.empty(cap, np.int64)
+    n_conf = np.empty(cap, np.int64)
+    n_par = np.empty(cap, np.int64)
+    hkey = np.empty(cap, np.int64)
+    hnode = np.empty(cap, np.int64)
+    empty_path = np.empty(0, np.int64)
+    c0 = start // nh
+    if park[c0] <= 0 or (t_occ > 0 and occ[0, c0] > 0):
+        return 1, empty_path, 0
+    n_state[0] = start
+    n_g[0] = 0
+    n_conf[0] = 0
+    n_par[0] = -1
+    n_nodes = 1
+    h0 = max(hdist[start], goal_last + 1)
+    _push(hkey, hnode, 0, (h0 << 42) | ((1 << 21) - 1), 0)
+    size = 1
+    expanded = 0
+    succ_s = np.empty(5, np.int64)
+    succ_d = np.empty(5, np.int64)
+    while size > 0:
+        n = _pop(hkey, hnode, size)
+        size -= 1
+        s = n_state[n]
+        g = n_g[n]
+        layer = g if g < t_static else t_static
+        idx = layer * nst + s
+        if mark[idx] == closed:
+            continue
+        mark[idx] = closed
+        expanded += 1
+        if expanded > budget:
+            return 2, empty_path, expanded
+        c = s // nh
+        if c == goal and g > goal_last:
+            out = np.empty(g + 1, np.int64)
+            m = n
+            for i in range(g, -1, -1):
+                out[i] = n_state[m]
+                m = n_par[m]
+            return 0, out, expanded
+        # successors: (state, move direction or -1)
+        ns = 0
+        succ_s[ns] = s
+        succ_d[ns] = -1
+        ns += 1
+        if nh == 1:
+            for d in range(4):
+                v = nbr[c, d]
+                if v >= 0:
+                    succ_s[ns] = v
+                    succ_d[ns] = d
+                    ns += 1
+        else:
+            h = s % 4
+            succ_s[ns] = c * 4 + (h + 1) % 4
+            succ_d[ns] = -1
+            succ_s[ns + 1] = c * 4 + (h + 3) % 4
+            succ_d[ns + 1] = -1
+            ns += 2
+            v = nbr[c, h]
+            if v >= 0:
+                succ_s[ns] = v * 4 + h
+                succ_d[ns] = h
+                ns += 1
+        t1 = g + 1
+        layer1 = t1 if t1 < t_static else t_static
+        for j in range(ns):
+            s2 = succ_s[j]
+            d = succ_d[j]
+            c2 = s2 // nh
+            if t1 >= park[c2]:
+                continue
+            if t1 <= k and start_owner[c2] >= 0 and start_owner[c2] != agent:
+                continue
+            if t1 < t_occ and occ[t1, c2] > 0:
+                continue
+            if d >= 0 and g < t_occ and edge[g, c, d] > 0:
+                continue
+            h2 = hdist[s2]
+            if h2 >= 1 << 30:
+                continue
+            idx2 = layer1 * nst + s2
+            if mark[idx2] == closed:
+                continue
+            conf2 = n_conf[n]
+            if use_soft:
+                if t1 < t_soft:
+                    conf2 += socc[t1, c2]
+                    if d >= 0:
+                        conf2 += sedge[g, c, d]
+                if t1 >= spark[c2]:
+                    conf2 += 1
+                if conf2 > 32000:
+                    conf2 = 32000
+            if mark[idx2] == seen:
+                if layer1 == t_static:
+                    if sbestg[s2] < t1 or (sbestg[s2] == t1 and bestc[idx2] <= conf2):
+                        continue
+                elif bestc[idx2] <= conf2:
+                    continue
+            mark[idx2] = seen
+            bestc[idx2] = conf2
+            if layer1 == t_static:
+                sbestg[s2] = t1
+            hh = h2
+            if goal_last + 1 - t1 > hh:
+                hh = goal_last + 1 - t1
+            if n_nodes == n_state.shape[0]:
+                cap2 = 2 * n_nodes
+                a = np.empty(cap2, np.int64)
+                a[:n_nodes] = n_state
+                n_state = a
+                a = np.empty(cap2, np.int64)
+                a[:n_nodes] = n_g
+                n_g = a
+                a = np.empty(cap2, np.int64)
+                a[:n_nodes] = n_conf
+                n_conf = a
+                a = np.empty(cap2, np.int64)
+                a[:n_nodes] = n_par
+                n_par = a
+            if size == hkey.shape[0]:
+                a = np.empty(2 * size, np.int64)
+                a[:size] = hkey
+                hkey = a
+                a = np.empty(2 * size, np.int64)
+                a[:size] = hnode
+                hnode = a
+            n_state[n_nodes] = s2
+            n_g[n_nodes] = t1
+            n_conf[n_nodes] = conf2
+            n_par[n_nodes] = n
+            key = ((t1 + hh) << 42) | (conf2 << 21) | ((1 << 21) - 1 - t1)
+            _push(hkey, hnode, size, key, n_nodes)
+            size += 1
+            n_nodes += 1
+    return 1, empty_path, expanded
+
+
+class GridSolver(SingleAgentSolver):
+    """Space-time A* for the standard (``headings=1``) and rotation (``headings=4``) models.
+
+    Args:
+        instance: the instance (starts, goals, start headings).
+        k: k-robustness of the tables it creates (timesteps).
+        headings: 1 (standard) or 4 (rotation: state ``cell * 4 + heading``).
+
+    Attributes:
+        rate: estimated expansions per second, used to turn a deadline into a node budget.
+    """
+
+    def __init__(self, instance: Instance, k: int = 0, headings: int = 1):
+        super().__init__()
+        self.instance = instance
+        self.k = int(k)
+        self.headings = headings
+        self.distances = DistanceCache(instance.grid, headings)
+        self.nbr = self.distances.nbr
+        w = instance.grid.width
+        self._goals = (instance.goals[:, 1] * w + instance.goals[:, 0]).astype(np.int64)
+        cells = instance.starts[:, 1] * w + instance.starts[:, 0]
+        if headings == 4:
+            hd = [instance.start_heading(i) for i in range(instance.num_robots)]
+            self._starts = (cells * 4 + np.asarray(hd, dtype=np.int64)).astype(np.int64)
+        else:
+            self._starts = cells.astype(np.int64)
+        self._start_owner = np.full(instance.grid.width * instance.grid.height, -1, np.int64)
+        self._start_owner[cells] = np.arange(instance.num_robots)
+        self.rate = 3.0e6
+        self._gen = 0
+        self._mark = np.zeros(0, np.int32)
+        self._bestc = np.zeros(0, np.int16)
+        self._sbestg = np.zeros(len(self.nbr) * headings, np.int64)
+        self._empty3 = np.zeros((0, 1, 4), np.int16)
+        self._empty2 = np.zeros((0, 1), np.int16)
+
+    def new_table(self) -> ConstraintTable:
+        """An empty :class:`ConstraintTable` for this grid and ``k``."""
+        return ConstraintTable(self.instance.grid, k=self.k)
+
+    def start_state(self, agent: int) -> int:
+        """Start state of a robot (cell, or ``cell * 4 + heading``)."""
+        return int(self._starts[agent])
+
+    def goal_cell(self, agent: int) -> int:
+        """Goal of a robot as a flat cell index."""
+        return int(self._goals[agent])
+
+    def shortest_cost(self, agent: int) -> float:
+        """BFS distance from the robot's start state to its goal (timesteps; inf if none)."""
+        d = int(self.distances.get(self.goal_cell(agent))[self.start_state(agent)])
+        return float("inf") if d >= UNREACHABLE else float(d)
+
+    def _buffers(self, size: int) -> None:
+        if len(self._mark) < size:
+            size = max(size, int(len(self._mark) * 1.5))
+            self._mark = np.zeros(size, np.int32)
+            self._bestc = np.zeros(size, np.int16)
+            self._gen = 0
+        self._gen += 1
+        if self._gen >= 2**30 - 1:
+            self._mark[:] = 0
+            self._gen = 1
+
+    def plan(
+        self,
+        agent: int,
+        table: ConstraintTable,
+        *,
+        deadline: float | None = None,
+        max_expansions: int | None = None,
+    ) -> SearchOutcome:
+        """Optimal path of robot ``agent`` under ``table`` (see the module docstring).
+
+        Args:
+            agent: robot index.
+            table: hard/soft constraints (soft entries are used when any were added).
+            deadline: ``time.perf_counter()`` time at which to give up (status timeout).
+            max_expansions: node budget (status timeout when exceeded).
+
+        Returns:
+            A :class:`SearchOutcome` whose path is a :class:`GridPath`.
+        """
+        self.calls += 1
+        goal = self.goal_cell(agent)
+        goal_last = table.goal_last(goal)
+        if goal_last >= NEVER:
+            return SearchOutcome(None, INFEASIBLE, 0)
+        t_static = table.static_time()
+        nst = len(self.nbr) * self.headings
+        self._buffers(nst * (t_static + 1))
+        hard, soft = table.hard, table.soft
+        use_soft = table.num_soft > 0
+        hdist = self.distances.get(goal)
+        total = 0
+        while True:
+            budget = 2**62 if max_expansions is None else int(max_expansions) - total
+            t0 = time.perf_counter()
+            if deadline is not None:
+                left = deadline - t0
+                if left <= 0:
+                    return self._done(None, TIMEOUT, total)
+                budget = min(budget, max(int(left * self.rate), 500))
+            code, states, n = _astar(
+                self.start_state(agent), goal, self.headings, self.nbr, hdist,
+                hard.occ, hard.edge, hard.park_from,
+                soft.occ if use_soft else self._empty2,
+                soft.edge if use_soft else self._empty3,
+                soft.park_from, use_soft, t_static, goal_last, budget,
+                self._mark, self._bestc, self._sbestg, self._gen,
+                self._start_owner, agent, self.k,
+            )  # fmt: skip
+            total += n
+            dt = time.perf_counter() - t0
+            if n > 5000 and dt > 0:
+                self.rate = 0.7 * self.rate + 0.3 * n / dt
+            if code == 0:
+                cells = states // self.headings if self.headings > 1 else states
+                return self._done(GridPath(states, cells), FOUND, total)
+            if code == 1:
+                return self._done(None, INFEASIBLE, total)
+            out_of_budget = max_expansions is not None and total >= max_expansions
+            if out_of_budget or deadline is None or time.perf_counter() >= deadline:
+                return self._done(None, TIMEOUT, total)
+            self._buffers(nst * (t_static + 1))  # rate was underestimated: search again
+
+    def _done(self, path: GridPath | None, status: str, expanded: int) -> SearchOutcome:
+        self.expanded += expanded
+        return SearchOutcome(path, status, expanded)
