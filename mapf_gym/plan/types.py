@@ -52,6 +52,8 @@ class RobotPath:
             hd = np.array(self.headings, dtype=np.int64).reshape(-1)
             if len(hd) != len(cells):
                 raise PlanFormatError(f"{len(cells)} cells but {len(hd)} headings")
+            if len(hd) and (hd.min() < 0 or hd.max() > 3):
+                raise PlanFormatError(f"headings must be 0..3, got {hd.min()}..{hd.max()}")
             hd.setflags(write=False)
             object.__setattr__(self, "headings", hd)
 

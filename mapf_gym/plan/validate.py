@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mapf_gym.errors import InvalidPlanError
+from mapf_gym.errors import ConfigError, InvalidPlanError
 from mapf_gym.maps.instance import Instance
 from mapf_gym.plan.types import Plan, RobotPath
 
@@ -200,7 +200,7 @@ def _cell_conflicts(plan: Plan, width: int, k: float, out: list[str], limit: int
         other = _earlier_holder(j, rob, cell, st, en, k, plan.continuous)
         if other < 0:
             continue
-        kind = "vertex conflict" if k == 0 else f"{k}-robust conflict"
+        kind = "vertex conflict" if k == 0 else f"{_fmt_t(k)}-robust conflict"
         t_other = _fmt_t(en[other]) if en[other] < horizon else "the end (goal)"
         out.append(
             f"{kind}: robots {int(rob[other])} and {int(rob[j])} at cell "
@@ -274,8 +274,8 @@ def validate(
     """
     report = ValidationReport(robots=plan.num_robots)
     errors = report.errors
-    if k < 0:
-        raise ValueError(f"k must be >= 0, got {k}")
+    if not k >= 0:  # also rejects NaN, which would silently disable every conflict check
+        raise ConfigError(f"k must be >= 0, got {k}")
     if plan.num_robots != instance.num_robots:
         errors.append(f"plan has {plan.num_robots} robots, instance has {instance.num_robots}")
         return report

@@ -1,0 +1,521 @@
+"""Read and write plan files in the formats of common MAPF planners, plus lossless JSON.
+
+Formats (``format=`` names; :func:`detect_format` tells them apart):
+
+* ``timed``: MAPF-LNS / SMART visualiser, one line per agent, agent ``i`` on line ``i``::
+
+      Agent 0:(143,57,0)->(142,57,1)->(142,57,3)->
+
+  Tuples ``(x, y, t)`` (``order="xy"``, the default) or ``(y, x, t)`` (``order="yx"``).
+  A jump in ``t`` within one cell is a wait. A ``t`` written with a decimal point or an
+  exponent (``2.0``, ``1.5``) makes the plan continuous (``model="kinodynamic"``, seconds).
+* ``untimed``: PBS, CBSH2-RTC, MAPF-LNS2 (``savePaths`` / ``writePathsToFile``): one tuple
+  per timestep, ``Agent 0: (r,c)->(r,c)->``. Those planners print
+  ``(getRowCoordinate, getColCoordinate)``, i.e. ``(y, x)``: the default order is ``yx``.
+* ``lacam``: LaCAM / LaCAM3 ``make_log`` and pypibt ``save_configs_for_visualizer``: optional
+  ``key=value`` header lines up to a ``solution=`` line, then one line per timestep
+  ``t:(x,y),(x,y),...,`` with one tuple per agent (both print ``(x, y)``: default ``xy``).
+  Every agent is padded to the makespan there; the padding (repeats of an agent's final cell
+  at the end) is removed on reading, since robots stay on their final cell anyway.
+* ``json``: everything (model, headings, continuous times, metadata); round-trips exactly.
+
+Times are timesteps, or seconds for kinodynamic plans. Cells are always returned as (x, y).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from mapf_gym.errors import ConfigError, PlanFormatError
+from mapf_gym.plan.types import MODELS, Plan, RobotPath
+
+PathLike = str | os.PathLike[str]
+
+#: Plan file formats understood by :func:`parse_plan` and :func:`format_plan`.
+FORMATS = ("timed", "untimed", "lacam", "json")
+#: Coordinate order each format uses when ``order`` is not given.
+DEFAULT_ORDER = {"timed": "xy", "untimed": "yx", "lacam": "xy", "json": "xy"}
+JSON_TAG, JSON_VERSION = "mapf-gym-plan", 1
+
+_A = re.ASCII
+_INT = r"[-+]?\d+"
+_NUM = r"[-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?"
+_AGENT = re.compile(r"\s*Agent\s+(\d{1,9})\s*:", _A)
+_STEP = re.compile(r"\s*(\d{1,9})\s*:", _A)
+_HEADER = re.compile(r"\s*([A-Za-z_][\w.\-]*)\s*=(.*)", _A)
+_ANY_TUPLE = re.compile(r"\(([^()]*)\)?")
+_DIGITS = str.maketrans("", "", "0123456789")
+_MAX_CELL = 2**31
+_KINDS = {"i": "integers", "u": "integers", "f": "numbers", "b": "booleans", "U": "text"}
+
+
+@dataclass(frozen=True)
+class _Spec:
+    """How the tuples of one text format look."""
+
+    fields: tuple[str, ...]  # regex per field
+    sep: str  # separator between tuples (a trailing one is allowed)
+    what: str  # human-readable tuple shape, for messages
+
+    def __post_init__(self) -> None:
+        tup = r"\(\s*" + r"\s*,\s*".join(f"(?:{f})" for f in self.fields) + r"\s*\)"
+        sep = re.escape(self.sep)
+        object.__setattr__(self, "body", re.compile(rf"\s*(?:{tup}\s*{sep}\s*)*(?:{tup}\s*)?", _A))
+        object.__setattr__(self, "one", re.compile(rf"\s*{tup}\s*(?:{sep})?", _A))
+        unit = "(" + "," * (len(self.fields) - 1) + ")"
+        object.__setattr__(self, "unit", unit)
+
+    def fast_ok(self, body: str) -> bool:
+        """Whether ``body`` is plain digits in the exact tuple skeleton (no spaces, signs)."""
+        skel = body.translate(_DIGITS)
+        n = skel.count("(")
+        full = (self.unit + self.sep) * n
+        return skel == full or skel == full[: len(full) - len(self.sep)]
+
+
+_SPECS = {
+    "timed": _Spec((_INT, _INT, _NUM), "->", "(x,y,t)"),
+    "untimed": _Spec((_INT, _INT), "->", "(x,y)"),
+    "lacam": _Spec((_INT, _INT), ",", "(x,y)"),
+}
+
+
+def _bad_tuple(body: str, spec: _Spec, col0: int, path: PathLike | None, line: int) -> None:
+    """Raise a :class:`PlanFormatError` pointing at the first malformed tuple of ``body``."""
+    pos = 0
+    while (m := spec.one.match(body, pos)) is not None:
+        pos = m.end()
+        if not m.group(0).endswith(spec.sep):  # a tuple without a separator must end the line
+            break
+    rest = body[pos:].lstrip()
+    found = rest[:30] or "end of line"
+    hint = ""
+    if (t := _ANY_TUPLE.match(rest)) is not None and t.group(1).count(",") + 1 != len(spec.fields):
+        hint = f" (a {t.group(1).count(',') + 1}-field tuple: is this another plan format?)"
+    raise PlanFormatError(
+        f"expected {spec.what} tuples separated by {spec.sep!r}, found {found!r} at column "
+        f"{col0 + pos + 1}{hint}",
+        path,
+        line,
+    )
+
+
+def _numbers(
+    bodies: list[str], cols: list[int], lines: list[int], spec: _Spec, path: PathLike | None
+) -> tuple[np.ndarray, list[int]]:
+    """Check every body and return all numbers ``[tuples, fields]`` and tuples per body."""
+    for body, col, line in zip(bodies, cols, lines):
+        if not spec.fast_ok(body) and spec.body.fullmatch(body) is None:
+            _bad_tuple(body, spec, col, path, line)
+    counts = [b.count("(") for b in bodies]
+    text = " ".join(bodies).replace(spec.sep, " ").translate(str.maketrans("(),", "   "))
+    tokens = text.split()
+    if len(tokens) != sum(counts) * len(spec.fields):  # an empty field slipped the fast check
+        for body, col, line in zip(bodies, cols, lines):
+            if spec.body.fullmatch(body) is None:
+                _bad_tuple(body, spec, col, path, line)
+        raise PlanFormatError("malformed tuples", path)  # pragma: no cover - defensive
+    return np.array(tokens, dtype=np.float64).reshape(-1, len(spec.fields)), counts
+
+
+def _cells(vals: np.ndarray, order: str, path: PathLike | None, line: int | None) -> np.ndarray:
+    if len(vals) and np.abs(vals).max() >= _MAX_CELL:
+        raise PlanFormatError(f"cell coordinate beyond +-{_MAX_CELL}", path, line)
+    cells = vals.astype(np.int64)
+    return cells[:, ::-1] if order == "yx" else cells
+
+
+def _split_lines(text: str) -> list[str]:
+    return text.split("\n")
+
+
+def _parse_agents(
+    text: str, fmt: str, order: str, path: PathLike | None
+) -> tuple[list[RobotPath], bool]:
+    """Parse ``timed`` / ``untimed`` text; returns the paths and whether times are fractional."""
+    spec = _SPECS[fmt]
+    bodies, cols, lines = [], [], []
+    for no, raw in enumerate(_split_lines(text), 1):
+        if not raw.strip():
+            continue
+        m = _AGENT.match(raw)
+        if m is None:
+            raise PlanFormatError(
+                f"expected a line 'Agent {len(bodies)}:...', found {raw.strip()[:40]!r}", path, no
+            )
+        if int(m.group(1)) != len(bodies):
+            raise PlanFormatError(
+                f"found agent {int(m.group(1))} where agent {len(bodies)} was expected (agents "
+                "must be listed in order 0, 1, 2, ... each once)",
+                path,
+                no,
+            )
+        if "(" not in raw[m.end() :]:
+            raise PlanFormatError(f"agent {len(bodies)} has no waypoints", path, no)
+        bodies.append(raw[m.end() :].rstrip())
+        cols.append(m.end())
+        lines.append(no)
+    if not bodies:
+        raise PlanFormatError("no 'Agent i:' lines: the plan is empty", path)
+    vals, counts = _numbers(bodies, cols, lines, spec, path)
+    fractional = fmt == "timed" and any(c in b for b in bodies for c in ".eE")
+    out, start = [], 0
+    for n, line in zip(counts, lines):
+        v = vals[start : start + n]
+        start += n
+        if fmt == "timed" and not np.all(np.isfinite(v[:, 2])):
+            raise PlanFormatError("time out of range", path, line)
+        times = v[:, 2] if fmt == "timed" else np.arange(n, dtype=np.float64)
+        out.append(RobotPath(_cells(v[:, :2], order, path, line), times))
+    return out, fractional
+
+
+def _parse_lacam(text: str, order: str, path: PathLike | None) -> tuple[list[RobotPath], dict]:
+    """Parse LaCAM / pypibt text; returns the paths and the header as metadata."""
+    header: dict[str, str] = {}
+    notes: list[str] = []
+    bodies, cols, lines = [], [], []
+    in_solution = False
+    for no, raw in enumerate(_split_lines(text), 1):
+        if not raw.strip():
+            continue
+        m = _STEP.match(raw)
+        if m is not None:
+            in_solution = True
+            if int(m.group(1)) != len(bodies):
+                raise PlanFormatError(
+                    f"found timestep {int(m.group(1))} where {len(bodies)} was expected "
+                    "(timesteps must be listed in order 0, 1, 2, ...)",
+                    path,
+                    no,
+                )
+            bodies.append(raw[m.end() :].rstrip())
+            cols.append(m.end())
+            lines.append(no)
+            continue
+        if in_solution:
+            raise PlanFormatError(
+                f"expected a line 't:(x,y),...', found {raw.strip()[:40]!r}", path, no
+            )
+        h = _HEADER.match(raw)
+        if h is None:
+            notes.append(raw.strip())
+        elif h.group(1) == "solution":
+            if h.group(2).strip():
+                raise PlanFormatError("'solution=' must stand alone on its line", path, no)
+            in_solution = True
+        else:
+            header[h.group(1)] = h.group(2).strip()
+    meta: dict = {"lacam_header": header} | ({"lacam_notes": notes} if notes else {})
+    if not bodies:
+        said = " (the file says solved=0)" if header.get("solved") == "0" else ""
+        raise PlanFormatError(f"no solution lines 't:(x,y),...'{said}", path)
+    vals, counts = _numbers(bodies, cols, lines, _SPECS["lacam"], path)
+    n = counts[0]
+    for c, line in zip(counts, lines):
+        if c != counts[0] or c == 0:
+            raise PlanFormatError(f"{c} agents on this timestep, {n} on timestep 0", path, line)
+    if "agents" in header and header["agents"] != str(n):
+        raise PlanFormatError(f"header says agents={header['agents']}, solution has {n}", path)
+    cells = _cells(vals, order, path, None).reshape(len(bodies), n, 2)
+    away = np.any(cells != cells[-1], axis=2)  # [T, N]
+    last = np.where(away.any(axis=0), len(bodies) - 1 - np.argmax(away[::-1], axis=0), -1)
+    return [RobotPath(cells[: last[i] + 2, i], np.arange(last[i] + 2)) for i in range(n)], meta
+
+
+def _json_array(value: object, kinds: str, what: str, path: PathLike | None) -> np.ndarray:
+    try:
+        arr = np.asarray(value)
+    except (ValueError, TypeError, OverflowError) as exc:
+        raise PlanFormatError(f"{what}: not a rectangular array of numbers ({exc})", path) from None
+    if arr.size and arr.dtype.kind not in kinds:
+        found = (
+            "fractional numbers"
+            if arr.dtype.kind == "f"
+            else _KINDS.get(arr.dtype.kind, "other values")
+        )
+        raise PlanFormatError(f"{what}: expected {_KINDS[kinds[-1]]}, found {found}", path)
+    return arr
+
+
+def _parse_json(text: str, path: PathLike | None) -> tuple[list[RobotPath], str, dict]:
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise PlanFormatError(
+            f"invalid JSON: {exc.msg} at column {exc.colno}", path, exc.lineno
+        ) from None
+    except RecursionError:
+        raise PlanFormatError("invalid JSON: nested too deeply", path) from None
+    if not isinstance(doc, dict) or doc.get("format") != JSON_TAG:
+        raise PlanFormatError(
+            f"not a mapf-gym plan: expected an object with format={JSON_TAG!r}", path
+        )
+    extra = set(doc) - {"format", "version", "model", "metadata", "paths"}
+    if extra or doc.get("version") != JSON_VERSION:
+        raise PlanFormatError(f"expected version {JSON_VERSION} and no keys {sorted(extra)}", path)
+    model, meta, paths = doc.get("model", "standard"), doc.get("metadata", {}), doc.get("paths")
+    if model not in MODELS or not isinstance(meta, dict) or not isinstance(paths, list):
+        raise PlanFormatError(f"need model in {MODELS}, metadata an object, paths a list", path)
+    out = []
+    for i, p in enumerate(paths):
+        if not isinstance(p, dict) or not {"cells", "times"} <= set(p) <= {
+            "cells",
+            "times",
+            "headings",
+        }:
+            raise PlanFormatError(
+                f"robot {i}: a path is an object with cells, times[, headings]", path
+            )
+        cells = _json_array(p["cells"], "iu", f"robot {i} cells", path)
+        times = _json_array(p["times"], "iuf", f"robot {i} times", path).astype(np.float64)
+        hd = (
+            None
+            if p.get("headings") is None
+            else _json_array(p["headings"], "iu", f"robot {i} headings", path)
+        )
+        if not np.all(np.isfinite(times)) or (cells.size and np.abs(cells).max() >= _MAX_CELL):
+            raise PlanFormatError(f"robot {i}: times must be finite and cells in range", path)
+        if hd is not None and hd.size and (hd.min() < 0 or hd.max() > 3):
+            raise PlanFormatError(f"robot {i}: headings must be 0..3", path)
+        try:
+            out.append(RobotPath(cells, times, hd))
+        except PlanFormatError as exc:
+            raise PlanFormatError(f"robot {i}: {exc.reason}", path) from None
+    return out, model, meta
+
+
+def detect_format(text: str, path: PathLike | None = None) -> str:
+    """Tell the format of plan text from its first non-blank line.
+
+    Raises:
+        PlanFormatError: if the text looks like none of :data:`FORMATS`.
+    """
+    body = text.lstrip("\ufeff \t\r\n")
+    if body.startswith("{"):
+        return "json"
+    offset = 0
+    for no, raw in enumerate(_split_lines(text), 1):
+        line = raw.strip().lstrip("\ufeff")
+        offset += len(raw) + 1
+        if not line:
+            continue
+        if _AGENT.match(line) is not None:
+            t = _ANY_TUPLE.search(text, offset - len(raw) - 1 + raw.index(":") + 1)
+            fields = None if t is None else t.group(1).count(",") + 1
+            if fields in (None, 3):  # no tuple at all: let the parser name the empty agent
+                return "timed"
+            if fields == 2:
+                return "untimed"
+            raise PlanFormatError(f"{fields}-field tuples: neither (x,y,t) nor (x,y)", path, no)
+        if _STEP.match(line) or _HEADER.match(line):
+            return "lacam"
+        raise PlanFormatError(
+            f"unknown plan format: expected 'Agent i:...', 't:(x,y),...', 'key=value' or JSON, "
+            f"found {line[:40]!r}",
+            path,
+            no,
+        )
+    raise PlanFormatError("empty plan file", path)
+
+
+def _check_choice(name: str, value: str | None, choices: tuple[str, ...]) -> None:
+    if value is not None and value not in choices:
+        raise ConfigError(f"{name} must be one of {choices}, got {value!r}")
+
+
+def parse_plan(
+    text: str,
+    format: str | None = None,
+    order: str | None = None,
+    model: str | None = None,
+    path: PathLike | None = None,
+) -> Plan:
+    r"""Parse plan text.
+
+    Args:
+        text: the file's content.
+        format: one of :data:`FORMATS`, or ``None`` to detect it.
+        order: ``"xy"`` or ``"yx"``: the order of the two cell coordinates in the tuples
+            (``None``: the format's default, see :data:`DEFAULT_ORDER`; JSON is always xy).
+        model: force the plan's model (one of :data:`~mapf_gym.plan.types.MODELS`);
+            ``None``: from the file (JSON), ``kinodynamic`` for timed plans with fractional
+            times, else ``unknown``.
+        path: file name used in error messages.
+
+    Raises:
+        PlanFormatError: on malformed text, naming file, line and column or agent.
+        ConfigError: on an unknown ``format``, ``order`` or ``model``.
+
+    >>> plan = parse_plan("Agent 0:(1,2,0)->(2,2,1)->\nAgent 1:(0,0,0)->")
+    >>> plan.paths[0].cells.tolist(), plan.soc
+    ([[1, 2], [2, 2]], 1.0)
+    """
+    _check_choice("format", format, FORMATS)
+    _check_choice("order", order, ("xy", "yx"))
+    _check_choice("model", model, MODELS)
+    text = text.removeprefix("\ufeff")
+    fmt = format or detect_format(text, path)
+    order = order or DEFAULT_ORDER[fmt]
+    meta: dict = {"format": fmt, "order": order}
+    if path is not None:
+        meta["source"] = str(path)
+    if fmt == "json":
+        paths, file_model, meta = _parse_json(text, path)
+        return Plan(tuple(paths), model or file_model, meta)
+    if fmt == "lacam":
+        paths, extra = _parse_lacam(text, order, path)
+        return Plan(tuple(paths), model or "unknown", meta | extra)
+    paths, fractional = _parse_agents(text, fmt, order, path)
+    return Plan(tuple(paths), model or ("kinodynamic" if fractional else "unknown"), meta)
+
+
+def read_plan(
+    path: PathLike, format: str | None = None, order: str | None = None, model: str | None = None
+) -> Plan:
+    """Read a plan file (see :func:`parse_plan` for the arguments)."""
+    try:
+        data = Path(path).read_bytes()
+    except OSError as exc:
+        raise PlanFormatError(f"cannot read file: {exc.strerror or exc}", path) from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise PlanFormatError(f"not UTF-8 text (byte {exc.start})", path) from None
+    return parse_plan(text, format, order, model, path)
+
+
+def _dense(path: RobotPath, end: int, i: int, fmt: str) -> np.ndarray:
+    """Cells ``[end + 1, 2]`` of a grid path at timesteps ``0..end`` (waits filled in)."""
+    t = path.times
+    if t[0] != 0 or np.any(np.diff(t) <= 0) or np.any(t != np.round(t)):
+        raise ConfigError(
+            f"cannot write robot {i} as {fmt}: its times must be whole timesteps increasing from 0"
+        )
+    idx = np.searchsorted(t, np.arange(end + 1), side="right") - 1
+    return path.cells[idx]
+
+
+def _tuples(cells: np.ndarray, order: str) -> list[str]:
+    cols = cells[:, ::-1] if order == "yx" else cells
+    return [f"({a},{b})" for a, b in cols.tolist()]
+
+
+def _time_text(plan: Plan) -> list[list[str]]:
+    out = []
+    for i, p in enumerate(plan.paths):
+        if not np.all(np.isfinite(p.times)):
+            raise ConfigError(f"cannot write robot {i}: its times are not finite")
+        if plan.continuous:
+            out.append([repr(float(t)) for t in p.times.tolist()])
+        elif np.all(p.times == np.round(p.times)):
+            out.append([str(int(t)) for t in p.times.tolist()])
+        else:
+            raise ConfigError(f"robot {i}: fractional times in a {plan.model} plan")
+    return out
+
+
+def _format_json(plan: Plan) -> str:
+    def default(value: object) -> object:
+        if isinstance(value, np.ndarray):
+            return value.tolist()
+        if isinstance(value, np.generic):
+            return value.item()
+        if isinstance(value, Path):
+            return str(value)
+        raise ConfigError(f"plan metadata holds a {type(value).__name__}, which JSON cannot store")
+
+    head = {"format": JSON_TAG, "version": JSON_VERSION, "model": plan.model}
+    meta = json.dumps(plan.metadata, default=default, allow_nan=False)
+    rows = ",\n".join("  " + json.dumps(p.to_dict(), allow_nan=False) for p in plan.paths)
+    return json.dumps(head)[:-1] + f', "metadata": {meta},\n "paths": [\n{rows}\n]}}\n'
+
+
+def format_plan(
+    plan: Plan, format: str = "timed", order: str | None = None, *, drop_headings: bool = False
+) -> str:
+    """The text of ``plan`` in one of :data:`FORMATS`.
+
+    Args:
+        plan: the plan.
+        format: the format to write.
+        order: ``"xy"`` or ``"yx"`` (``None``: the format's default, see
+            :data:`DEFAULT_ORDER`, so that :func:`parse_plan` reads it back unchanged).
+        drop_headings: allow writing a plan with headings in a text format (they are lost);
+            without it that raises, since only ``json`` stores headings.
+
+    Raises:
+        ConfigError: when the format cannot hold the plan (headings; fractional times in
+            ``untimed`` / ``lacam``; no robots in a text format; non-JSON metadata).
+
+    >>> print(format_plan(Plan.from_cell_paths([[(1, 2), (2, 2)]]), "untimed"), end="")
+    Agent 0: (2,1)->(2,2)->
+    """
+    _check_choice("format", format, FORMATS)
+    _check_choice("order", order, ("xy", "yx"))
+    if format == "json":
+        return _format_json(plan)
+    order = order or DEFAULT_ORDER[format]
+    if plan.num_robots == 0:
+        raise ConfigError(f"a plan with no robots cannot be written as {format}; use json")
+    if not drop_headings and any(p.headings is not None for p in plan.paths):
+        raise ConfigError(f"{format} files cannot hold headings: use json, or drop_headings=True")
+    if format == "timed":
+        times = _time_text(plan)
+        lines = []
+        for i, (p, ts) in enumerate(zip(plan.paths, times)):
+            cols = p.cells[:, ::-1] if order == "yx" else p.cells
+            body = "->".join(f"({a},{b},{t})" for (a, b), t in zip(cols.tolist(), ts))
+            lines.append(f"Agent {i}:{body}->")
+        return "\n".join(lines) + "\n"
+    if plan.continuous:
+        raise ConfigError(
+            f"{format} files hold timesteps only; a {plan.model} plan needs timed or json"
+        )
+    if format == "untimed":
+        out = [
+            f"Agent {i}: " + "->".join(_tuples(_dense(p, int(p.end_time), i, format), order)) + "->"
+            for i, p in enumerate(plan.paths)
+        ]
+        return "\n".join(out) + "\n"
+    end = int(max(p.end_time for p in plan.paths))
+    configs = np.stack([_dense(p, end, i, format) for i, p in enumerate(plan.paths)], axis=1)
+    header = {
+        "agents": plan.num_robots,
+        "map_file": str(plan.metadata.get("map_file", "")).replace("\n", " "),
+        "solver": str(plan.metadata.get("planner", "mapf-gym")).replace("\n", " "),
+        "solved": 1,
+        "soc": int(plan.soc),
+        "makespan": int(plan.makespan),
+        "starts": ",".join(_tuples(configs[0], order)) + ",",
+        "goals": ",".join(_tuples(configs[-1], order)) + ",",
+    }
+    out = [f"{k}={v}" for k, v in header.items()] + ["solution="]
+    out += [f"{t}:" + ",".join(_tuples(c, order)) + "," for t, c in enumerate(configs)]
+    return "\n".join(out) + "\n"
+
+
+def write_plan(
+    plan: Plan,
+    path: PathLike,
+    format: str | None = None,
+    order: str | None = None,
+    *,
+    drop_headings: bool = False,
+) -> None:
+    """Write a plan file; ``format=None`` picks ``json`` for a ``.json`` suffix, else ``timed``.
+
+    See :func:`format_plan` for the other arguments.
+    """
+    fmt = format or ("json" if Path(path).suffix.lower() == ".json" else "timed")
+    text = format_plan(plan, fmt, order, drop_headings=drop_headings)
+    try:
+        Path(path).write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise PlanFormatError(f"cannot write file: {exc.strerror or exc}", path) from None
