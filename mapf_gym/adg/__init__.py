@@ -1,0 +1,23 @@
+"""The Action Dependency Graph (ADG): the order realistic execution of a plan follows.
+
+``build_adg(plan, instance)`` turns any plan into per-robot actions (moves, half moves,
+quarter turns) and the type-2 dependencies between robots; ``ADG.tracker()`` gives the
+execution bookkeeping that executors and environments share; ``ADG.features()`` the features
+studies regress execution time on.
+"""
+
+from mapf_gym.adg.actions import MOVE, TURN, cell_location, midpoint_location, num_locations
+from mapf_gym.adg.build import build_adg
+from mapf_gym.adg.graph import ADG
+from mapf_gym.adg.tracker import ADGTracker
+
+__all__ = [
+    "ADG",
+    "ADGTracker",
+    "MOVE",
+    "TURN",
+    "build_adg",
+    "cell_location",
+    "midpoint_location",
+    "num_locations",
+]

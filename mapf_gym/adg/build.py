@@ -1,0 +1,297 @@
+"""Build the Action Dependency Graph of a plan sparsely, in about O(A log A).
+
+Type-2 rule (the full, "dense" rule): action ``p`` of robot ``i`` precedes action ``q`` of
+robot ``j != i`` when ``p`` starts at the location where ``q`` ends and
+``planned_time[p] <= planned_time[q]``: an arrival waits until every earlier occupant has left.
+
+Instead of materialising every such pair, departures are indexed per location and sorted by
+(planned time, action index). Each action ``q`` gets one candidate edge, from the latest
+departure at ``q``'s end location by another robot with a planned time ``<= q``'s. Every other
+dense predecessor of ``q`` reaches that one through the location's visit order (it departed
+before that robot arrived, or is an earlier action of the same robot), so reachability
+equals the dense graph's for valid plans. Candidate edges between the same pair of robots
+that are implied by another such edge plus type-1 order are dropped (the transitive
+reduction along the two robots' action chains). The dense count is computed by counting
+with binary searches, never materialising the pairs.
+
+Every edge goes from an action to one with an equal or later planned time, so a cycle can
+only run through actions that share one planned time: the cycle check only has to sort
+topologically the (small) sub-graph of equal-time edges, with type-2 edges taken under the
+dense rule, so a cycle of the dense ADG is always reported.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mapf_gym.adg.actions import ActionArrays, plan_actions
+from mapf_gym.adg.graph import ADG
+from mapf_gym.errors import ADGCycleError
+from mapf_gym.maps.instance import Instance
+from mapf_gym.plan.types import Plan
+
+
+def time_ranks(planned_time: np.ndarray) -> tuple[np.ndarray, int]:
+    """Integer ranks of planned times (equal times, equal rank; order kept) and their count.
+
+    Whole-number times in a small range are their own ranks (no sort needed).
+    """
+    if len(planned_time) == 0:
+        return np.zeros(0, dtype=np.int64), 1
+    lo, hi = float(planned_time.min()), float(planned_time.max())
+    if lo >= 0 and hi <= 4 * len(planned_time) + 16:
+        as_int = planned_time.astype(np.int64)
+        if np.array_equal(as_int, planned_time):
+            return as_int, int(hi) + 1
+    uniq, rank = np.unique(planned_time, return_inverse=True)
+    return rank.astype(np.int64).reshape(-1), int(len(uniq))
+
+
+def _search(haystack: np.ndarray, needles: np.ndarray, order: np.ndarray, side: str) -> np.ndarray:
+    """``np.searchsorted(haystack, needles, side)``, fast: needles visited in sorted order."""
+    out = np.empty(len(needles), dtype=np.int64)
+    out[order] = np.searchsorted(haystack, needles[order], side=side)
+    return out
+
+
+class _Index:
+    """Departures sorted by (location, time rank, action index), and arrivals among them.
+
+    Every action is a departure from its start location and an arrival at its end location.
+
+    Attributes:
+        order, key, loc, robot: the sorted departures (global index, key, location, robot).
+        prev_other: per sorted departure, the position of the last earlier departure at that
+            location by another robot (-1 or another location's entry when there is none).
+        upto: per action ``q``, the number of departures with key ``<=`` ``q``'s arrival key.
+        loc_lo: per action, the position of the first departure at ``q``'s end location.
+        eq_lo: per action, the first departure with a key equal to ``q``'s arrival key.
+    """
+
+    def __init__(self, acts: ActionArrays, rank: np.ndarray, num_ranks: int):
+        self.num_ranks = nr = num_ranks
+        key = acts.start_loc * nr + rank
+        self.order = np.argsort(key, kind="stable")
+        self.key = key[self.order]
+        self.loc = acts.start_loc[self.order]
+        self.robot = acts.robot[self.order]
+        k = np.arange(len(self.order))
+        new_run = np.ones(len(k), dtype=bool)
+        new_run[1:] = (self.robot[1:] != self.robot[:-1]) | (self.loc[1:] != self.loc[:-1])
+        run_start = np.maximum.accumulate(np.where(new_run, k, 0)) if len(k) else k
+        self.prev_other = run_start - 1
+        self.arr_key = acts.end_loc * nr + rank
+        arr_order = np.argsort(self.arr_key)
+        self.upto = _search(self.key, self.arr_key, arr_order, "right")
+        self.loc_lo = _search(self.key, acts.end_loc * nr, arr_order, "left")
+        self.eq_lo = _search(self.key, self.arr_key, arr_order, "left")
+
+
+def sparse_type2(acts: ActionArrays, idx: _Index) -> tuple[np.ndarray, np.ndarray]:
+    """The type-2 edges kept for execution, as (src, dst) global action indices.
+
+    Each action gets at most one candidate predecessor: the latest departure by another robot
+    at its end location with a planned time ``<=`` its own. Sorted by (src, dst).
+    """
+    if len(idx.upto) == 0:
+        e = np.zeros(0, dtype=np.int64)
+        return e, e
+    pos = idx.upto - 1
+    ok = pos >= idx.loc_lo
+    pos = np.where(ok, pos, 0)
+    same = idx.robot[pos] == acts.robot
+    alt = idx.prev_other[pos]
+    pos = np.where(same, alt, pos)
+    ok &= pos >= idx.loc_lo
+    dst = np.flatnonzero(ok)
+    src = idx.order[pos[ok]]
+    return _reduce_pairs(src, dst, acts.robot, acts.offsets)
+
+
+def _reduce_pairs(src: np.ndarray, dst: np.ndarray, robot: np.ndarray, offsets: np.ndarray):
+    """Drop edges implied by another edge between the same two robots plus type-1 order.
+
+    Edge ``(s, d)`` is implied by ``(s2, d2)`` when both join robot ``i`` to robot ``j``,
+    ``s2`` is ``s`` or later in ``i``'s order and ``d2`` is ``d`` or earlier in ``j``'s order.
+    ``dst`` must be ascending.
+    """
+    if len(src) == 0:
+        return src, dst
+    a = int(offsets[-1])
+    n = len(offsets) - 1
+    pair = robot[src] * n + robot[dst]
+    order = np.argsort(pair * a + (a - 1 - src), kind="stable")  # ties keep dst ascending
+    src, dst, pair = src[order], dst[order], pair[order]
+    start = np.ones(len(src), dtype=bool)
+    start[1:] = pair[1:] != pair[:-1]
+    gid = np.cumsum(start) - 1
+    big = a + 2
+    shifted = np.empty(len(dst), dtype=np.int64)
+    shifted[0] = big
+    shifted[1:] = dst[:-1]
+    shifted[start] = big
+    run_min = np.minimum.accumulate(shifted - gid * big) + gid * big
+    keep = dst < run_min
+    src, dst = src[keep], dst[keep]
+    order = np.argsort(src * a + dst)
+    return src[order], dst[order]
+
+
+def dense_type2_count(acts: ActionArrays, idx: _Index, rank: np.ndarray) -> int:
+    """Number of type-2 pairs under the full rule, counted without materialising them.
+
+    For each action ``q``: the departures at ``q``'s end location with a planned time
+    ``<= q``'s (binary searches on the location-sorted departures), minus those of ``q``'s own
+    robot (the same count on departures sorted by (robot, location, time)).
+    """
+    if len(rank) == 0:
+        return 0
+    total = int((idx.upto - idx.loc_lo).sum())
+    nr = idx.num_ranks
+    span = int(max(acts.start_loc.max(), acts.end_loc.max())) + 1
+    if (acts.offsets.size * span + span) * nr < 2**62:
+        g_dep = acts.robot * span + acts.start_loc
+        g_arr = acts.robot * span + acts.end_loc
+    else:  # compress (robot, location) pairs so that the keys fit in 64 bits
+        base = acts.robot * span
+        both = np.concatenate([base + acts.start_loc, base + acts.end_loc])
+        _, gid = np.unique(both, return_inverse=True)
+        g_dep, g_arr = np.split(gid.reshape(-1).astype(np.int64), 2)
+    own_dep = np.sort(g_dep * nr + rank)
+    needle = g_arr * nr + rank
+    order = np.argsort(needle)
+    own = _search(own_dep, needle, order, "right") - _search(own_dep, g_arr * nr, order, "left")
+    return total - int(own.sum())
+
+
+def dense_equal_time_pairs(acts: ActionArrays, idx: _Index) -> tuple[np.ndarray, np.ndarray]:
+    """Dense type-2 pairs whose two actions have the same planned time (src, dst)."""
+    cnt = idx.upto - idx.eq_lo
+    dst = np.repeat(np.arange(len(cnt)), cnt)
+    first = np.cumsum(cnt) - cnt
+    pos = np.arange(int(cnt.sum())) - np.repeat(first - idx.eq_lo, cnt)
+    src = idx.order[pos]
+    other = acts.robot[src] != acts.robot[dst]
+    return src[other], dst[other]
+
+
+def equal_time_levels(acts: ActionArrays, idx: _Index, rank: np.ndarray) -> np.ndarray:
+    """Topological level of each action inside its equal-time sub-graph.
+
+    Sorting actions by (planned time, level) is a topological order of the ADG.
+
+    Raises:
+        ADGCycleError: the dense ADG has a cycle; names the robots and actions on it.
+    """
+    a = len(rank)
+    level = np.zeros(a, dtype=np.int64)
+    if a == 0:
+        return level
+    off = acts.offsets
+    t1 = np.flatnonzero((acts.robot[1:] == acts.robot[:-1]) & (rank[1:] == rank[:-1]))
+    s2, d2 = dense_equal_time_pairs(acts, idx)
+    src = np.concatenate([t1, s2])
+    dst = np.concatenate([t1 + 1, d2])
+    indeg = np.bincount(dst, minlength=a)
+    alive = np.ones(len(src), dtype=bool)
+    frontier = np.flatnonzero(indeg == 0)
+    removed = np.zeros(a, dtype=bool)
+    depth = 0
+    while len(frontier):
+        removed[frontier] = True
+        level[frontier] = depth
+        out = alive & removed[src]
+        alive &= ~out
+        hit = dst[out]
+        if len(hit) == 0:
+            break
+        indeg -= np.bincount(hit, minlength=a)
+        cand = np.unique(hit)
+        frontier = cand[indeg[cand] == 0]
+        depth += 1
+    if not removed.all():
+        _raise_cycle(acts, src[alive], dst[alive], removed, off)
+    return level
+
+
+def describe_action(acts: ActionArrays | ADG, g: int) -> str:
+    """Describe global action ``g``: robot, local index, kind, positions (m), planned time."""
+    r = int(acts.robot[g])
+    what = "turn" if acts.kind[g] else "move"
+    x0, y0 = acts.start_pos[g].tolist()
+    x1, y1 = acts.end_pos[g].tolist()
+    return (
+        f"robot {r} action {g - int(acts.offsets[r])} ({what} ({x0:g}, {y0:g})->"
+        f"({x1:g}, {y1:g}) m at t={acts.planned_time[g]:g})"
+    )
+
+
+def _raise_cycle(acts, src, dst, removed, off) -> None:
+    preds: dict[int, int] = {}
+    for s, d in zip(src.tolist(), dst.tolist()):
+        if not removed[s]:
+            preds.setdefault(d, s)
+    node = int(np.flatnonzero(~removed)[0])
+    seen: dict[int, int] = {}
+    path: list[int] = []
+    while node not in seen:
+        seen[node] = len(path)
+        path.append(node)
+        node = preds[node]
+    cycle = path[seen[node] :][::-1]
+    robots = sorted({int(acts.robot[g]) for g in cycle})
+    steps = " -> ".join(describe_action(acts, g) for g in cycle[:12])
+    more = f" ... ({len(cycle)} actions)" if len(cycle) > 12 else ""
+    err = ADGCycleError(f"the ADG has a cycle through robots {robots}: {steps}{more}")
+    err.robots = robots  # type: ignore[attr-defined]
+    err.actions = [(int(acts.robot[g]), int(g - off[acts.robot[g]])) for g in cycle]  # type: ignore[attr-defined]
+    raise err
+
+
+def build_adg(plan: Plan, instance: Instance, *, split_moves: bool = True) -> ADG:
+    """Build the Action Dependency Graph that realistic execution of ``plan`` follows.
+
+    Args:
+        plan: a plan of any model; robots with zero actions are fine.
+        instance: the instance it solves (grid size; start headings when the plan has none,
+            default north).
+        split_moves: split every move at the edge midpoint into two half-cell actions
+            (default). Robots then only wait for the robot ahead to have left the cell
+            centre, which keeps robots following each other around a cycle free of
+            dependency cycles and lets trains of robots move together.
+
+    Returns:
+        The :class:`ADG`.
+
+    Raises:
+        InvalidPlanError: the plan does not fit the instance (see
+            :func:`mapf_gym.adg.actions.plan_actions`).
+        ADGCycleError: the dependencies have a cycle (robots and actions named).
+
+    >>> from mapf_gym.maps import GridMap, Instance
+    >>> from mapf_gym.plan import Plan
+    >>> inst = Instance(GridMap.from_ascii("..."), [(0, 0), (1, 0)], [(1, 0), (2, 0)], [1, 1])
+    >>> adg = build_adg(Plan.from_cell_paths([[(0, 0), (1, 0)], [(1, 0), (2, 0)]]), inst)
+    >>> adg.num_actions, adg.num_type2_edges, adg.num_type2_dense
+    (4, 1, 1)
+    """
+    acts = plan_actions(plan, instance, split_moves=split_moves)
+    rank, num_ranks = time_ranks(acts.planned_time)
+    idx = _Index(acts, rank, num_ranks)
+    level = equal_time_levels(acts, idx, rank)
+    src, dst = sparse_type2(acts, idx)
+    dense = dense_type2_count(acts, idx, rank)
+    grid = instance.grid
+    return ADG(
+        acts,
+        type2_src=src,
+        type2_dst=dst,
+        num_type2_dense=dense,
+        time_rank=rank,
+        level=level,
+        split_moves=split_moves,
+        model=plan.model,
+        width=grid.width,
+        height=grid.height,
+        cell_size=grid.cell_size,
+    )
