@@ -1,0 +1,110 @@
+"""``mapf-gym validate``: check a plan file against a map and a scenario.
+
+``mapf-gym validate --map M [--scen S] --plan P [--agents N] [--k K] [--format F]
+[--order xy|yx] [--model MODEL] [--json]``
+
+Prints the sum of costs, makespan, number of robots and the first errors found. Exit code
+0 when the plan is valid, 1 when it is not, 2 when a file is malformed or missing (the
+message names the file and line).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from mapf_gym.cli.common import EXIT_INVALID, EXIT_OK, add_json_flag, emit
+from mapf_gym.errors import ConfigError
+from mapf_gym.maps.benchmarks import resolve_instance
+from mapf_gym.plan import (
+    FORMATS,
+    MODELS,
+    Plan,
+    ValidationReport,
+    detect_format,
+    read_plan,
+    validate,
+)
+
+#: Errors shown in the text output; the JSON output lists up to :data:`MAX_ERRORS`.
+SHOWN_ERRORS, MAX_ERRORS = 10, 100
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``validate`` subcommand."""
+    parser = subparsers.add_parser(
+        "validate",
+        help="check a plan file against a map and scenario",
+        description=(
+            "Check that a plan solves an instance under the rules of its MAPF model (start, "
+            "goal, free cells, 4-neighbour moves, vertex/swap/k-robust conflicts, headings). "
+            "Exit code 0 = valid, 1 = invalid, 2 = malformed input."
+        ),
+    )
+    parser.add_argument("--map", required=True, help="a .map file or a benchmark name")
+    parser.add_argument(
+        "--scen", default=None, help="a .scen file or a short name like random-1 (default)"
+    )
+    parser.add_argument("--plan", required=True, type=Path, help="the plan file")
+    parser.add_argument(
+        "--agents", type=int, default=None, help="robots of the scenario (default: the plan's)"
+    )
+    parser.add_argument("--k", type=float, default=0.0, help="k-robustness (default 0)")
+    parser.add_argument("--format", choices=FORMATS, default=None, help="plan file format")
+    parser.add_argument(
+        "--order", choices=("xy", "yx"), default=None, help="coordinate order in the plan file"
+    )
+    parser.add_argument("--model", choices=MODELS, default=None, help="override the plan's model")
+    parser.add_argument("--data-dir", type=Path, default=None, help="benchmark data folder")
+    parser.add_argument("--seed", type=int, default=None, help="seed of generated substitutes")
+    add_json_flag(parser)
+    parser.set_defaults(func=run)
+
+
+def _number(x: float, plan: Plan) -> float | int:
+    return int(x) if not plan.continuous and float(x).is_integer() else float(x)
+
+
+def _text(args: argparse.Namespace, fmt: str, plan: Plan, report: ValidationReport) -> str:
+    unit = "s" if plan.continuous else "timesteps"
+    lines = [
+        f"plan: {args.plan} ({fmt}, model {plan.model})",
+        f"robots: {report.robots}",
+        f"sum of costs: {_number(report.soc, plan)} {unit}",
+        f"makespan: {_number(report.makespan, plan)} {unit}",
+        f"k: {_number(args.k, plan)}",
+    ]
+    if report.valid:
+        lines.append("valid: yes")
+        return "\n".join(lines)
+    n = len(report.errors)
+    lines.append(f"valid: no ({n}{' or more' if n >= MAX_ERRORS else ''} errors found)")
+    lines += [f"  - {e}" for e in report.errors[:SHOWN_ERRORS]]
+    if len(report.errors) > SHOWN_ERRORS:
+        lines.append(f"  ... {n - SHOWN_ERRORS} more (see --json)")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Validate the plan; returns the exit code."""
+    if args.agents is not None and args.agents < 0:
+        raise ConfigError(f"--agents must be >= 0, got {args.agents}")
+    plan = read_plan(args.plan, args.format, args.order, args.model)
+    fmt = args.format or detect_format(args.plan.read_text(encoding="utf-8"), args.plan)
+    agents = plan.num_robots if args.agents is None else args.agents
+    instance = resolve_instance(args.map, args.scen, agents, args.data_dir, args.seed)
+    report = validate(plan, instance, k=args.k, max_errors=MAX_ERRORS)
+    result = {
+        "valid": report.valid,
+        "soc": _number(report.soc, plan),
+        "makespan": _number(report.makespan, plan),
+        "robots": report.robots,
+        "errors": report.errors,
+        "k": _number(args.k, plan),
+        "format": fmt,
+        "model": plan.model,
+        "plan": str(args.plan),
+        "instance": instance.name,
+    }
+    emit(args, result, _text(args, fmt, plan, report))
+    return EXIT_OK if report.valid else EXIT_INVALID
