@@ -19,6 +19,8 @@ import numpy as np
 from mapf_gym.errors import ConfigError
 from mapf_gym.maps.grid import GridMap
 from mapf_gym.render import colors as C
+from mapf_gym.render.sampling import sample
+from mapf_gym.sim.trajectory import Trajectory
 
 #: Default scale of :func:`render_frame` / :class:`FrameRenderer`, pixels per metre.
 DEFAULT_PIXELS_PER_METRE = 16.0
@@ -324,6 +326,15 @@ class FrameRenderer:
         out = self._background(len(p)).copy()
         self.paint(out, p, a, f, self.style(len(p)))
         return out
+
+    def render_at(self, trajectory: Trajectory, time: float) -> np.ndarray:
+        """Render a recorded run at simulated ``time`` seconds (poses interpolated).
+
+        Raises:
+            ConfigError: on an empty trajectory or non-finite poses.
+        """
+        p, a, f = sample(trajectory, np.array([time], dtype=np.float64))
+        return self.render(p[0], a[0], f[0])
 
 
 def render_frame(

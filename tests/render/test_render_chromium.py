@@ -111,7 +111,10 @@ def replay(tmp_path_factory):
     return path
 
 
-def test_page_draws_robots(replay, tmp_path):
+@pytest.mark.parametrize("compress", [True, False])
+def test_page_draws_robots(tmp_path, compress):
+    grid, run = three_robots()
+    replay = save_html(run, grid, tmp_path / "replay.html", fps=10, compress=compress)
     a = body_attrs(run_chromium(tmp_path, replay.as_uri() + "#paused&probe", "--dump-dom"))
     assert a.get("data-status") == "ready", a
     assert a["data-frames"] == "81" and a["data-frame"] == "0" and a["data-playing"] == "0"

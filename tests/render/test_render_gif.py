@@ -85,6 +85,7 @@ def test_gif_frame_matches_frame_renderer(tmp_path):
         im.seek(8)
         rgb = np.asarray(im.convert("RGB"))
     assert np.array_equal(rgb, r.render(p[0], a[0], f[0]))
+    assert np.array_equal(rgb, r.render_at(run, 1.6))
 
 
 def test_gif_too_long_raises_speedup_and_keeps_the_end(tmp_path):
