@@ -8,7 +8,6 @@
 from __future__ import annotations
 
 import argparse
-import re
 import sys
 from pathlib import Path
 
@@ -19,6 +18,7 @@ from mapf_gym.maps.benchmarks import (
     BENCHMARK_MAPS,
     DATA_ENV,
     data_dir,
+    list_scens,
     locate_map,
 )
 from mapf_gym.maps.fetch import URL_ENV, fetch_data
@@ -62,21 +62,6 @@ def _fetch(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _count_scens(name: str, root: Path) -> dict[str, int]:
-    """Number of ``random`` and ``even`` scenario files found for a map (numbered 1..)."""
-    counts = {}
-    for kind in ("random", "even"):
-        found = set()
-        if root.is_dir():
-            pattern = re.compile(rf"{re.escape(name)}-{kind}-(\d+)\.scen")
-            for p in root.rglob(f"{name}-{kind}-*.scen"):
-                m = pattern.fullmatch(p.name)
-                if m:
-                    found.add(int(m.group(1)))
-        counts[kind] = len(found)
-    return counts
-
-
 def _list(args: argparse.Namespace) -> int:
     root = data_dir(args.data_dir)
     aliases = {v: k for k, v in ALIASES.items()}
@@ -94,7 +79,7 @@ def _list(args: argparse.Namespace) -> int:
                 "path": None if src is None or src.path is None else str(src.path),
                 "generated": src is not None and src.generated,
                 "generatable": is_generatable(name),
-                "scenarios": _count_scens(name, root),
+                "scenarios": {k: len(list_scens(name, k, root)) for k in ("random", "even")},
             }
         )
     lines = [f"data folder: {root}"]

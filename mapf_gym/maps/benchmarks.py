@@ -5,7 +5,8 @@ The data folder is, in order: the ``data_dir`` argument, the environment variabl
 ``~/.cache/mapf-gym``), where ``mapf-gym data fetch`` puts the official archives. Both the
 layout ``maps/<name>.map`` + ``scens/<name>-random-<N>.scen`` and the layout of the unpacked
 MovingAI archives (``mapf-map/<name>.map``, ``scen-random/...``, ``scen-even/...``) are
-found; any other layout is searched recursively for the file name.
+found; any other layout is searched for the file name, up to :data:`SEARCH_DEPTH` folders
+deep.
 
 When a benchmark map is missing, :func:`load_map` generates the map of the same family
 (see :mod:`mapf_gym.maps.generators`) and warns with :class:`GeneratedMapWarning`;
@@ -50,6 +51,8 @@ ALIASES: dict[str, str] = {
 }
 #: Environment variable naming the data folder.
 DATA_ENV = "MAPF_GYM_DATA"
+#: How many folders deep the data folder is searched for a file of another layout.
+SEARCH_DEPTH = 4
 #: Seed used for generated fallback maps unless the caller passes another.
 FALLBACK_SEED = 0
 
@@ -122,8 +125,39 @@ def _find_file(root: Path, file_name: str, subdirs: tuple[str, ...]) -> Path | N
         candidate = root / sub / file_name
         if candidate.is_file():
             return candidate
-    hits = sorted(p for p in root.rglob(file_name) if p.is_file())
+    hits = sorted(p for p in _walk(root) if p.name == file_name)
     return hits[0] if hits else None
+
+
+def _walk(root: Path, max_depth: int = SEARCH_DEPTH) -> list[Path]:
+    """Files under ``root`` at most ``max_depth`` folders deep (hidden folders skipped)."""
+    out = []
+    base = len(root.parts)
+    for folder, dirs, files in os.walk(root):
+        depth = len(Path(folder).parts) - base
+        dirs[:] = [] if depth >= max_depth else sorted(d for d in dirs if not d.startswith("."))
+        out.extend(Path(folder) / f for f in files)
+    return out
+
+
+def list_scens(map_name: str, kind: str, data_dir: PathLike | None = None) -> list[Path]:
+    """The ``<map>-<kind>-<N>.scen`` files in the data folder, sorted by ``N``.
+
+    Args:
+        map_name: benchmark name or alias.
+        kind: ``"random"`` or ``"even"``.
+        data_dir: the data folder (see :func:`data_dir`).
+    """
+    name = canonical_name(map_name)
+    pattern = re.compile(rf"{re.escape(name)}-{re.escape(kind)}-(\d+)\.scen")
+    root = _root(data_dir)
+    found: dict[int, Path] = {}
+    if root.is_dir():
+        for p in sorted(_walk(root)):
+            m = pattern.fullmatch(p.name)
+            if m:
+                found.setdefault(int(m.group(1)), p)
+    return [found[k] for k in sorted(found)]
 
 
 def _looks_like_path(text: str) -> bool:
@@ -149,7 +183,7 @@ def locate_map(
     if path.is_file():
         return MapSource(path.name.removesuffix(".map"), path, False)
     if _looks_like_path(text) and not (path.parent == Path(".") and text.endswith(".map")):
-        raise DataNotFoundError(f"map file {text!r} does not exist")
+        raise DataNotFoundError(f"map file {text!r} does not exist (or is not a file)")
     name = canonical_name(text)
     root = _root(data_dir)
     found = _find_file(root, f"{name}.map", _MAP_DIRS)
@@ -230,7 +264,7 @@ def _find_scen(map_name: str, text: str, root: Path, near: tuple[Path, ...]) -> 
         return path
     if _looks_like_path(text):
         if not (path.parent == Path(".") and text.endswith(".scen")):
-            raise DataNotFoundError(f"scenario file {text!r} does not exist")
+            raise DataNotFoundError(f"scenario file {text!r} does not exist (or is not a file)")
         file_name, subdirs = text, _SCEN_DIRS["random"] + _SCEN_DIRS["even"]
     else:
         kind, number = _parse_scen_short(text)

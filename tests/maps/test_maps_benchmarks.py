@@ -14,6 +14,7 @@ from mapf_gym.maps import (
     data_dir,
     find_scen,
     generate_map,
+    list_scens,
     load_map,
     locate_map,
     read_map,
@@ -184,3 +185,20 @@ def test_generated_map_with_real_scen_file(movingai, no_data):
     assert inst.num_robots == 30 and inst.grid == read_map(
         movingai / "maps" / "warehouse-10-20-10-2-1.map"
     )
+
+
+def test_list_scens_and_search_depth(movingai, archive_layout, tmp_path):
+    scens = list_scens("room", "random", movingai)
+    assert [p.name for p in scens[:3]] == [f"room-64-64-16-random-{n}.scen" for n in (1, 2, 3)]
+    assert len(scens) == 25 and len(list_scens("room-64-64-16", "even", movingai)) == 25
+    assert [p.name for p in list_scens("maze", "even", archive_layout)] == [
+        "maze-32-32-4-even-2.scen"
+    ]
+    assert list_scens("maze", "even", tmp_path / "missing") == []
+    deep = tmp_path / "deep"
+    shutil.copytree(archive_layout, deep / "a" / "b" / "c" / "d" / "e")
+    with pytest.raises(DataNotFoundError):  # five folders deep: beyond the search depth
+        locate_map("den312d", deep)
+    shutil.copytree(archive_layout, deep / ".hidden")
+    with pytest.raises(DataNotFoundError):
+        locate_map("den312d", deep)

@@ -171,13 +171,23 @@ def test_fuzz_parse_map_arbitrary_text(text):
     assert isinstance(g, GridMap)
 
 
-DIMS = st.integers(0, 9) | st.integers(-(10**20), 10**20)
+DIMS = st.integers(0, 6) | st.integers(10**9, 10**20) | st.integers(-(10**20), -1)
+ROW = st.text(alphabet=st.sampled_from(list(".@TGx \t")), min_size=1, max_size=8)
 
 
-@settings(max_examples=200, deadline=None)
-@given(DIMS, DIMS, st.text(alphabet=MAP_ALPHABET, max_size=60))
-def test_fuzz_parse_map_headers(h, w, body):
-    text = f"type octile\nheight {h}\nwidth {w}\nmap\n{body}"
+@st.composite
+def map_texts(draw):
+    """Headers whose sizes often, but not always, fit the rows that follow."""
+    rows = draw(st.lists(ROW, max_size=6))
+    h = draw(st.just(len(rows)) | DIMS)
+    w = draw(st.just(len(rows[0]) if rows else 1) | DIMS)
+    return h, w, f"type octile\nheight {h}\nwidth {w}\nmap\n" + "\n".join(rows)
+
+
+@settings(max_examples=300, deadline=None)
+@given(map_texts())
+def test_fuzz_parse_map_headers(case):
+    h, w, text = case
     try:
         g = parse_map(text)
     except MapFormatError:
