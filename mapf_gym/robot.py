@@ -31,14 +31,18 @@ class RobotModel:
         cell_size: side of a grid cell, metres.
         control_rate: controller updates per simulated second, Hz.
         physics_substeps: physics steps per control step.
-        heading_kp: heading PID proportional gain, (rad/s) per rad.
+        heading_kp: heading PID proportional gain, (rad/s) per rad (default 10 = the
+            control rate: deadbeat; the controller never lets a step cross the target).
         heading_ki: heading PID integral gain, (rad/s) per (rad s).
         heading_kd: heading PID derivative gain, (rad/s) per (rad/s).
-        speed_kp: speed PID proportional gain, (m/s^2) per (m/s).
+        speed_kp: speed PID proportional gain, (m/s^2) per (m/s) (default deadbeat at 10 Hz).
         speed_ki: speed PID integral gain, (m/s^2) per m.
         speed_kd: speed PID derivative gain, (m/s^2) per (m/s^2).
-        position_kp: position loop gain for the final approach, (m/s) per m.
-        lateral_kp: cross-track correction gain, (rad/s) per m of lateral error.
+        position_kp: position loop gain for the final approach, (m/s) per m: the speed
+            reference is at most ``position_kp * remaining`` (default 10 = the control rate,
+            so the last step lands on the target).
+        lateral_kp: cross-track correction gain, rad of heading-reference offset per m of
+            lateral error (``atan``-limited, faded in with speed).
         position_tolerance: distance to a target under which it counts as reached, metres.
         heading_tolerance: heading error under which a turn counts as finished, radians.
         rest_speed: speed under which the robot counts as at rest, m/s.
@@ -54,13 +58,13 @@ class RobotModel:
     cell_size: float = 1.0
     control_rate: float = 10.0
     physics_substeps: int = 1
-    heading_kp: float = 4.0
+    heading_kp: float = 10.0
     heading_ki: float = 0.0
     heading_kd: float = 0.0
-    speed_kp: float = 8.0
+    speed_kp: float = 10.0
     speed_ki: float = 0.0
     speed_kd: float = 0.0
-    position_kp: float = 1.5
+    position_kp: float = 10.0
     lateral_kp: float = 1.0
     position_tolerance: float = 0.02
     heading_tolerance: float = math.radians(1.0)

@@ -1,0 +1,304 @@
+"""Per-robot motion control: heading PID and speed/position loops, vectorised over robots.
+
+:class:`MotionController` turns a per-robot *mode* and target into forward-speed and turn-rate
+commands for :meth:`mapf_gym.sim.World.step`. All robots are handled in one compiled (numba)
+loop, so a control step for 1000 robots costs microseconds.
+
+Modes (``int8`` per robot):
+    * :data:`HOLD` (0): brake to rest (at the deceleration limit) and hold the heading the
+      robot had when it entered HOLD.
+    * :data:`TURN` (1): brake to rest and rotate in place to ``target_angle`` (rad).
+    * :data:`DRIVE` (2): drive forward along the line towards ``target_pos`` (m) and come to
+      rest exactly on it. The speed reference is the largest speed from which the robot can
+      still stop at the target with the deceleration limit, ``min(v_max, position_kp * r,
+      sqrt(2 b r))`` in its discrete-time form, where ``r`` is the remaining along-track
+      distance. Moving the target further along the same line while driving just raises the
+      reference: the robot keeps moving without stopping.
+
+Loops (gains from :class:`mapf_gym.robot.RobotModel`):
+    * Heading PID ``w = kp e + ki int(e) + kd de/dt`` on the wrapped heading error ``e`` (rad).
+      The output never crosses the reference within one control step (``|w| dt <= |e|``) and,
+      with a finite angular acceleration limit, never exceeds the rate from which the robot can
+      still stop at the reference. So the loop cannot overshoot or oscillate, whatever the
+      gains. With ``kp = control_rate`` (the default at 10 Hz) it is deadbeat.
+    * Speed PID on ``v_ref - v``: the PID gives an acceleration (m/s^2) that is integrated into
+      the speed command, again without crossing the reference within a step.
+    * Cross-track correction in DRIVE: the heading reference is the line direction minus
+      ``atan(lateral_kp * e_lat)`` (``e_lat`` the signed lateral offset from the line, m),
+      faded in with speed so a robot at rest never rotates to correct it.
+
+The World enforces the hard speed, acceleration and turn-rate limits afterwards; the
+controller only makes sure it never *needs* to be clipped on the way into a target.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from mapf_gym.errors import ConfigError
+from mapf_gym.robot import RobotModel
+
+HOLD = 0
+"""Mode: brake to rest and hold the heading."""
+TURN = 1
+"""Mode: rotate in place to ``target_angle``."""
+DRIVE = 2
+"""Mode: drive forward to ``target_pos`` and stop on it."""
+
+_NO_MODE = -1  # previous mode before the first command: forces a fresh start
+
+
+@njit(cache=True, inline="always")
+def _wrap(a: float) -> float:  # pragma: no cover - compiled
+    """Wrap an angle to (-pi, pi]."""
+    return a + 2.0 * math.pi * math.floor((math.pi - a) / (2.0 * math.pi))
+
+
+@njit(cache=True, inline="always")
+def _stop_speed(dist: float, decel: float, dt: float) -> float:  # pragma: no cover - compiled
+    """Largest speed from which braking by ``decel * dt`` per step stops within ``dist``."""
+    if dist <= 0.0:
+        return 0.0
+    half = 0.5 * decel * dt
+    return math.sqrt(half * half + 2.0 * decel * dist) - half
+
+
+@njit(cache=True)
+def _command_kernel(  # noqa: PLR0913  # pragma: no cover - compiled
+    pos, ang, spd, mode, tpos, tang, prev_mode, hold, line, last_t,
+    h_int, h_prev, s_int, s_prev, params, v_out, w_out,
+):  # fmt: skip
+    """One control step for every robot (see the module docstring)."""
+    dt = params[0]
+    v_max = params[1]
+    decel = params[2]
+    w_max = params[3]
+    alpha = params[4]
+    hkp, hki, hkd = params[5], params[6], params[7]
+    skp, ski, skd = params[8], params[9], params[10]
+    pkp = params[11]
+    lkp = params[12]
+    tol = params[13]
+    for i in range(pos.shape[0]):
+        m = mode[i]
+        theta = ang[i]
+        v = spd[i]
+        fresh = m != prev_mode[i]
+        v_ref = 0.0
+        if m == DRIVE:
+            dx = tpos[i, 0] - pos[i, 0]
+            dy = tpos[i, 1] - pos[i, 1]
+            moved = False
+            if not fresh:
+                mx = tpos[i, 0] - last_t[i, 0]
+                my = tpos[i, 1] - last_t[i, 1]
+                if mx != 0.0 or my != 0.0:
+                    # a new target off the current line (by more than the tolerance) starts a
+                    # new line; one further along the same line keeps it
+                    off = -math.sin(line[i]) * mx + math.cos(line[i]) * my
+                    moved = abs(off) > tol
+            if fresh or moved:
+                if dx * dx + dy * dy > tol * tol:
+                    line[i] = math.atan2(dy, dx)
+                else:
+                    line[i] = theta
+            last_t[i, 0] = tpos[i, 0]
+            last_t[i, 1] = tpos[i, 1]
+            ux = math.cos(line[i])
+            uy = math.sin(line[i])
+            along = dx * ux + dy * uy
+            lateral = uy * dx - ux * dy  # n . (pos - target), n = u rotated by +90 deg
+            fade = min(max(v / v_max, 0.0), 1.0)
+            ref = line[i] - math.atan(lkp * lateral) * fade
+            align = math.cos(_wrap(line[i] - theta))
+            v_ref = min(v_max, _stop_speed(along, decel, dt), pkp * max(along, 0.0))
+            v_ref *= max(align, 0.0)
+        elif m == TURN:
+            ref = tang[i]
+        else:
+            if fresh:
+                hold[i] = theta
+            ref = hold[i]
+        # ---- heading PID with no-overshoot clamp ----
+        e = _wrap(ref - theta)
+        if fresh:
+            h_int[i] = 0.0
+            h_prev[i] = e
+        w = hkp * e + hki * h_int[i] + hkd * (e - h_prev[i]) / dt
+        cap = abs(e) / dt
+        if alpha < math.inf:
+            cap = min(cap, _stop_speed(abs(e), alpha, dt))
+        cap = min(cap, w_max)
+        if e >= 0.0:
+            w_c = min(max(w, 0.0), cap)
+        else:
+            w_c = max(min(w, 0.0), -cap)
+        if w_c == w:
+            h_int[i] += e * dt  # conditional integration: no wind-up while clamped
+        h_prev[i] = e
+        # ---- speed PID (acceleration command integrated into a speed command) ----
+        es = v_ref - v
+        if fresh:
+            s_int[i] = 0.0
+            s_prev[i] = es
+        acc = skp * es + ski * s_int[i] + skd * (es - s_prev[i]) / dt
+        v_c = v + acc * dt
+        if (v_ref - v) * (v_ref - v_c) < 0.0:
+            v_c = v_ref  # never cross the reference within one step
+        v_c = min(max(v_c, 0.0), v_max)
+        if v_c == v + acc * dt:
+            s_int[i] += es * dt
+        s_prev[i] = es
+        prev_mode[i] = m
+        v_out[i] = v_c
+        w_out[i] = w_c
+
+
+class MotionController:
+    """Heading and speed/position control for ``num_robots`` robots (vectorised).
+
+    Args:
+        robot: the robot model (limits, gains, tolerances, control rate).
+        num_robots: number of robots.
+
+    Example:
+        >>> import numpy as np
+        >>> ctrl = MotionController(RobotModel(), 2)
+        >>> v, w = ctrl.command(np.array([[0.5, 0.5], [2.5, 0.5]]), np.zeros(2), np.zeros(2),
+        ...                     np.array([DRIVE, HOLD], dtype=np.int8),
+        ...                     np.array([[1.5, 0.5], [0.0, 0.0]]), np.zeros(2))
+        >>> v.round(3).tolist(), w.tolist()
+        ([0.5, 0.0], [0.0, 0.0])
+    """
+
+    def __init__(self, robot: RobotModel, num_robots: int):
+        if int(num_robots) < 0:
+            raise ConfigError(f"num_robots must be >= 0, got {num_robots}")
+        self.robot = robot
+        self.num_robots = int(num_robots)
+        r = robot
+        self._params = np.array(
+            [
+                r.control_dt,
+                r.max_speed,
+                r.max_deceleration,
+                r.max_angular_speed,
+                r.max_angular_acceleration,
+                r.heading_kp,
+                r.heading_ki,
+                r.heading_kd,
+                r.speed_kp,
+                r.speed_ki,
+                r.speed_kd,
+                r.position_kp,
+                r.lateral_kp,
+                r.position_tolerance,
+            ],
+            dtype=np.float64,
+        )
+        n = self.num_robots
+        self._v = np.zeros(n)
+        self._w = np.zeros(n)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget all loop state (integrators, held headings, drive lines)."""
+        n = self.num_robots
+        self._prev_mode = np.full(n, _NO_MODE, dtype=np.int8)
+        self._hold = np.zeros(n)
+        self._line = np.zeros(n)
+        self._last_target = np.zeros((n, 2))
+        self._h_int = np.zeros(n)
+        self._h_prev = np.zeros(n)
+        self._s_int = np.zeros(n)
+        self._s_prev = np.zeros(n)
+
+    def command(
+        self,
+        positions: np.ndarray,
+        angles: np.ndarray,
+        speeds: np.ndarray,
+        mode: np.ndarray,
+        target_pos: np.ndarray,
+        target_angle: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Speed and turn-rate commands for one control step.
+
+        Args:
+            positions: ``[N, 2]`` disc centres, metres.
+            angles: ``[N]`` headings, radians.
+            speeds: ``[N]`` current forward speeds, m/s (``World.speeds``).
+            mode: ``[N]`` int8 of :data:`HOLD`, :data:`TURN`, :data:`DRIVE`.
+            target_pos: ``[N, 2]`` drive targets, metres (read for DRIVE robots only).
+            target_angle: ``[N]`` turn targets, radians (read for TURN robots only).
+
+        Returns:
+            ``(v_cmd, w_cmd)``: ``[N]`` forward speeds (m/s) and turn rates (rad/s). The arrays
+            are reused by the next call; copy them to keep them.
+
+        Raises:
+            ConfigError: on wrong shapes or unknown modes (naming the first robot at fault).
+        """
+        n = self.num_robots
+        pos = _as(positions, (n, 2), "positions")
+        tpos = _as(target_pos, (n, 2), "target_pos")
+        ang = _as(angles, (n,), "angles")
+        spd = _as(speeds, (n,), "speeds")
+        tang = _as(target_angle, (n,), "target_angle")
+        m = np.asarray(mode)
+        if m.shape != (n,):
+            raise ConfigError(f"mode must have shape ({n},), got {m.shape}")
+        if m.dtype != np.int8:
+            m = m.astype(np.int8)
+        bad = (m < HOLD) | (m > DRIVE)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise ConfigError(f"robot {i}: unknown mode {int(m[i])} (HOLD=0, TURN=1, DRIVE=2)")
+        _command_kernel(
+            pos, ang, spd, m, tpos, tang, self._prev_mode, self._hold, self._line,
+            self._last_target, self._h_int, self._h_prev, self._s_int, self._s_prev,
+            self._params, self._v, self._w,
+        )  # fmt: skip
+        return self._v, self._w
+
+    def at_target(
+        self, positions: np.ndarray, speeds: np.ndarray, target_pos: np.ndarray
+    ) -> np.ndarray:
+        """``[N]`` bool: within ``position_tolerance`` (m) of the target and at rest.
+
+        At rest means ``speed <= rest_speed`` (m/s).
+        """
+        d = np.asarray(positions, dtype=np.float64) - np.asarray(target_pos, dtype=np.float64)
+        tol = self.robot.position_tolerance
+        near = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] <= tol * tol
+        return near & (np.asarray(speeds) <= self.robot.rest_speed)
+
+    def turned(
+        self, angles: np.ndarray, angular_speeds: np.ndarray, target_angle: np.ndarray
+    ) -> np.ndarray:
+        """``[N]`` bool: heading within ``heading_tolerance`` of the target, able to stay there.
+
+        The robot counts as turned when ``|error| + w^2 / (2 alpha) <= heading_tolerance``:
+        it can stop rotating (with the angular acceleration limit ``alpha``) without leaving the
+        tolerance. With the default ``alpha = inf`` this is just ``|error| <= tolerance``.
+        """
+        a = np.asarray(angles, dtype=np.float64)
+        err = np.abs(np.angle(np.exp(1j * (np.asarray(target_angle) - a))))
+        alpha = self.robot.max_angular_acceleration
+        if math.isfinite(alpha):
+            w = np.asarray(angular_speeds, dtype=np.float64)
+            err = err + w * w / (2.0 * alpha)
+        return err <= self.robot.heading_tolerance
+
+
+def _as(a: np.ndarray, shape: tuple[int, ...], name: str) -> np.ndarray:
+    """``a`` as a C-contiguous float64 array of ``shape`` (no copy when it already is one)."""
+    arr = np.asarray(a, dtype=np.float64)
+    if arr.shape != shape:
+        raise ConfigError(f"{name} must have shape {shape}, got {arr.shape}")
+    if not arr.flags.c_contiguous:
+        arr = np.ascontiguousarray(arr)
+    return arr

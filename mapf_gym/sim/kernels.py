@@ -1,0 +1,170 @@
+"""Compiled (numba) inner loops of :class:`mapf_gym.sim.World`.
+
+Each kernel makes one pass over the robots, so a control step costs a few microseconds for
+1000 robots, well below the cost of the physics step itself.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def limit_and_pack(  # pragma: no cover - compiled
+    v_cmd, w_cmd, v_prev, w_prev, theta, params, dist_v, dist_w, order, rec, vel_off, ang_off,
+    v_out, w_out,
+):  # fmt: skip
+    """Enforce the limits on the commands and write body velocities into ``rec``.
+
+    Args:
+        v_cmd: ``[N]`` requested forward speeds, m/s.
+        w_cmd: ``[N]`` requested turn rates, rad/s.
+        v_prev: ``[N]`` forward speeds of the previous control step, m/s.
+        w_prev: ``[N]`` turn rates of the previous control step, rad/s.
+        theta: ``[N]`` headings at the start of the step, radians.
+        params: ``[dt, v_max, dv_up, dv_down, w_max, dw_max]`` (dv/dw per step).
+        dist_v: ``[N, 2]`` extra body velocity for this step (disturbance), m/s.
+        dist_w: ``[N]`` extra angular velocity for this step, rad/s.
+        order: ``[N]`` record row of robot ``i`` in pymunk's native body order.
+        rec: ``[bodies, stride]`` batch records, written in place.
+        vel_off: column of the velocity (x, y) in ``rec``.
+        ang_off: column of the angular velocity in ``rec``.
+        v_out: ``[N]`` receives the limited forward speeds, m/s.
+        w_out: ``[N]`` receives the limited turn rates, rad/s.
+
+    Returns:
+        The index of the first robot with a non-finite command, or -1.
+    """
+    dt = params[0]
+    v_max = params[1]
+    dv_up = params[2]
+    dv_down = params[3]
+    w_max = params[4]
+    dw_max = params[5]
+    for i in range(v_cmd.shape[0]):
+        v = v_cmd[i]
+        w = w_cmd[i]
+        if not (math.isfinite(v) and math.isfinite(w)):
+            return i
+        lo = max(v_prev[i] - dv_down, 0.0)
+        hi = min(v_prev[i] + dv_up, v_max)
+        v = min(max(v, lo), hi)
+        w = min(max(w, w_prev[i] - dw_max), w_prev[i] + dw_max)
+        w = min(max(w, -w_max), w_max)
+        v_out[i] = v
+        w_out[i] = w
+        mid = theta[i] + 0.5 * w * dt  # heading at mid-step: exact chord of the arc's direction
+        r = order[i]
+        rec[r, vel_off] = v * math.cos(mid) + dist_v[i, 0]
+        rec[r, vel_off + 1] = v * math.sin(mid) + dist_v[i, 1]
+        rec[r, ang_off] = w + dist_w[i]
+    return -1
+
+
+@njit(cache=True)
+def unpack(rec, order, ang_off, pos_off, vel_off, pos, ang, vel):  # pragma: no cover - compiled
+    """Copy body state from batch records into per-robot arrays (angles wrapped to (-pi, pi])."""
+    two_pi = 2.0 * math.pi
+    for i in range(pos.shape[0]):
+        r = order[i]
+        a = rec[r, ang_off]
+        ang[i] = a + two_pi * math.floor((math.pi - a) / two_pi)
+        pos[i, 0] = rec[r, pos_off]
+        pos[i, 1] = rec[r, pos_off + 1]
+        vel[i, 0] = rec[r, vel_off]
+        vel[i, 1] = rec[r, vel_off + 1]
+
+
+@njit(cache=True)
+def min_separation(pos, bin_size, nbx, nby, head, nxt):  # pragma: no cover - compiled
+    """Smallest centre distance over all robot pairs in the same or adjacent bins.
+
+    Robots are binned into squares of side ``bin_size`` (a cell list), so every pair closer
+    than ``bin_size`` is examined: the result is exact whenever the true minimum is below
+    ``bin_size``, and an upper bound (or ``inf``) otherwise. Cost O(N) for bounded density.
+
+    Args:
+        pos: ``[N, 2]`` positions, metres (bins start at -bin_size, so slightly negative
+            coordinates are fine; out-of-range positions are clamped to the border bins).
+        bin_size: bin side, metres.
+        nbx: number of bins along x.
+        nby: number of bins along y.
+        head: ``[nbx * nby]`` int64 work array, all -1 on entry and on return.
+        nxt: ``[N]`` int64 work array.
+    """
+    n = pos.shape[0]
+    bins = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        bx = min(max(int(math.floor(pos[i, 0] / bin_size)) + 1, 0), nbx - 1)
+        by = min(max(int(math.floor(pos[i, 1] / bin_size)) + 1, 0), nby - 1)
+        b = by * nbx + bx
+        bins[i] = b
+        nxt[i] = head[b]
+        head[b] = i
+    best = math.inf
+    for i in range(n):
+        b = bins[i]
+        bx = b % nbx
+        by = b // nbx
+        for oy in range(-1, 2):
+            y = by + oy
+            if y < 0 or y >= nby:
+                continue
+            for ox in range(-1, 2):
+                x = bx + ox
+                if x < 0 or x >= nbx:
+                    continue
+                j = head[y * nbx + x]
+                while j >= 0:
+                    if j > i:
+                        dx = pos[j, 0] - pos[i, 0]
+                        dy = pos[j, 1] - pos[i, 1]
+                        d = dx * dx + dy * dy
+                        if d < best:
+                            best = d
+                    j = nxt[j]
+    for i in range(n):
+        head[bins[i]] = -1
+    return math.sqrt(best)
+
+
+@njit(cache=True)
+def block_contacts(rec, vel_off, arb_int, arb_float, sorted_ids, rows, passes):  # pragma: no cover
+    """Remove velocity components that drive bodies into the obstacles they touch.
+
+    pymunk integrates positions *before* it solves contacts, so a velocity set from outside
+    every control step would push a body a little further into whatever it touches each step.
+    For every touching pair (from pymunk's arbiters) the part of each robot's velocity along
+    the contact normal towards the other shape is removed (``passes`` Gauss-Seidel sweeps, for
+    robots touching several things). pymunk's own position bias still separates overlaps.
+
+    Args:
+        rec: ``[bodies, stride]`` batch records of the velocities about to be set (in place).
+        vel_off: column of the velocity (x, y) in ``rec``.
+        arb_int: ``[K, 3]`` arbiter ints: body A id, body B id, contact count.
+        arb_float: ``[K, 2]`` arbiter floats: contact normal (x, y), pointing from A to B.
+        sorted_ids: ``[bodies]`` native body ids, sorted.
+        rows: ``[bodies]`` native record row of each id in ``sorted_ids``; -1 for static.
+        passes: number of sweeps.
+    """
+    for _ in range(passes):
+        for k in range(arb_int.shape[0]):
+            if arb_int[k, 2] == 0:
+                continue
+            nx = arb_float[k, 0]
+            ny = arb_float[k, 1]
+            for side in range(2):
+                body = arb_int[k, side]
+                j = np.searchsorted(sorted_ids, body)
+                if j >= sorted_ids.shape[0] or sorted_ids[j] != body or rows[j] < 0:
+                    continue
+                r = rows[j]
+                sx = nx if side == 0 else -nx  # direction from this body to the other
+                sy = ny if side == 0 else -ny
+                into = rec[r, vel_off] * sx + rec[r, vel_off + 1] * sy
+                if into > 0.0:
+                    rec[r, vel_off] -= into * sx
+                    rec[r, vel_off + 1] -= into * sy

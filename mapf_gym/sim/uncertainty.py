@@ -1,0 +1,267 @@
+"""Execution uncertainty: seeded, composable perturbations of the robots' motion.
+
+Every model draws only from the :class:`numpy.random.Generator` handed to :meth:`reset`, so
+the same seed reproduces the same execution. The :class:`mapf_gym.sim.World` calls the hooks
+each control step when given ``uncertainty=...``:
+
+1. :meth:`Uncertainty.apply` perturbs the *commands* before the World enforces the speed,
+   acceleration and turn-rate limits (a delayed robot therefore brakes at the deceleration
+   limit, and noisy speeds never exceed the limits);
+2. :meth:`Uncertainty.disturbance` returns body-velocity offsets added *after* the limits for
+   that one control step (external pushes, wheel slip); the controller corrects the resulting
+   position errors in the following steps;
+3. :meth:`Uncertainty.release_delay` is for the executor: the communication latency (s)
+   between an action's completion and the release of the actions that depend on it.
+
+Models: :class:`RandomDelay`, :class:`SpeedNoise`, :class:`ActuationDisturbance`,
+:class:`CommunicationLatency`, combined with :class:`Composite` or ``+``. The default
+everywhere is no uncertainty (``None``).
+
+Example:
+    >>> import numpy as np
+    >>> model = RandomDelay(prob_per_second=0.1, duration=2.0) + SpeedNoise(std=0.05)
+    >>> model.reset(np.random.default_rng(7), num_robots=3)
+    >>> v, w = model.apply(0.0, 0.1, np.full(3, 0.4), np.zeros(3))
+    >>> v.shape, bool(np.all(v >= 0))
+    ((3,), True)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from mapf_gym.errors import ConfigError
+
+
+class Uncertainty:
+    """Base class: no effect. Subclasses override the hooks they need."""
+
+    def reset(self, rng: np.random.Generator, num_robots: int) -> None:
+        """Start a new episode for ``num_robots`` robots, drawing only from ``rng``."""
+        if not isinstance(rng, np.random.Generator):
+            raise ConfigError(f"uncertainty needs a numpy Generator, got {type(rng).__name__}")
+        self.rng = rng
+        self.num_robots = int(num_robots)
+
+    def apply(
+        self, time: float, dt: float, v_cmd: np.ndarray, w_cmd: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Perturbed ``(v_cmd, w_cmd)`` (m/s, rad/s) for the step ``[time, time + dt)`` (s).
+
+        Implementations must not modify the input arrays in place.
+        """
+        return v_cmd, w_cmd
+
+    def disturbance(
+        self, time: float, dt: float, angles: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Body-velocity offsets ``([N, 2] m/s, [N] rad/s)`` for this step, or ``None``."""
+        return None
+
+    def release_delay(self, n: int) -> np.ndarray:
+        """``[n]`` communication latencies, seconds (zeros unless a latency model)."""
+        return np.zeros(int(n))
+
+    def __add__(self, other: Uncertainty) -> Composite:
+        if not isinstance(other, Uncertainty):
+            return NotImplemented
+        return Composite([self, other])
+
+    def __repr__(self) -> str:
+        hidden = ("rng", "num_robots")
+        params = ", ".join(
+            f"{k}={v!r}" for k, v in vars(self).items() if k not in hidden and k[0] != "_"
+        )
+        return f"{type(self).__name__}({params})"
+
+
+def _nonneg(name: str, value: float) -> float:
+    value = float(value)
+    if not (value >= 0 and np.isfinite(value)):
+        raise ConfigError(f"{name} must be a finite number >= 0, got {value!r}")
+    return value
+
+
+class RandomDelay(Uncertainty):
+    """A robot stops for ``duration`` seconds, starting with probability ``prob_per_second``.
+
+    Delays start as a Poisson process of rate ``prob_per_second`` (1/s) per robot while the
+    robot is not already delayed (probability ``1 - exp(-p dt)`` per control step). A delayed
+    robot is commanded to stop (``v = w = 0``; it brakes at the deceleration limit). The
+    long-run fraction of time spent delayed is ``p d / (1 + p d)`` (about ``p d`` when small).
+
+    Args:
+        prob_per_second: delay rate ``p``, 1/s.
+        duration: delay length ``d``, seconds.
+    """
+
+    def __init__(self, prob_per_second: float, duration: float):
+        self.prob_per_second = _nonneg("prob_per_second", prob_per_second)
+        self.duration = _nonneg("duration", duration)
+
+    def reset(self, rng: np.random.Generator, num_robots: int) -> None:
+        """Start a new episode: nobody is delayed."""
+        super().reset(rng, num_robots)
+        self._until = np.full(self.num_robots, -np.inf)
+
+    def delayed(self, time: float) -> np.ndarray:
+        """``[N]`` bool: robots delayed at ``time`` (s)."""
+        return self._until > time
+
+    def apply(
+        self, time: float, dt: float, v_cmd: np.ndarray, w_cmd: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Zero the commands of delayed robots, starting new delays at random."""
+        free = self._until <= time
+        p = 1.0 - np.exp(-self.prob_per_second * dt)
+        start = free & (self.rng.random(self.num_robots) < p)
+        self._until[start] = time + self.duration
+        stopped = self._until > time
+        if not stopped.any():
+            return v_cmd, w_cmd
+        return np.where(stopped, 0.0, v_cmd), np.where(stopped, 0.0, w_cmd)
+
+
+class SpeedNoise(Uncertainty):
+    """Multiplicative noise on the forward speed command: ``v * f``, ``f ~ 1 + std * N(0, 1)``.
+
+    The factor ``f`` (clipped at 0) is drawn per robot and follows an Ornstein-Uhlenbeck
+    process with correlation time ``correlation_time`` seconds (0: independent every control
+    step), so it models both jitter and robots that run slow or fast for a while.
+
+    Args:
+        std: standard deviation of ``f``, dimensionless (e.g. 0.1 = 10 %).
+        correlation_time: correlation time of ``f``, seconds.
+    """
+
+    def __init__(self, std: float, correlation_time: float = 0.0):
+        self.std = _nonneg("std", std)
+        self.correlation_time = _nonneg("correlation_time", correlation_time)
+
+    def reset(self, rng: np.random.Generator, num_robots: int) -> None:
+        """Start a new episode with fresh factors drawn from the stationary distribution."""
+        super().reset(rng, num_robots)
+        self._z = self.rng.standard_normal(self.num_robots)
+
+    def factors(self) -> np.ndarray:
+        """``[N]`` current speed factors (dimensionless, >= 0)."""
+        return np.maximum(1.0 + self.std * self._z, 0.0)
+
+    def apply(
+        self, time: float, dt: float, v_cmd: np.ndarray, w_cmd: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Scale the speed commands by each robot's current factor."""
+        fresh = self.rng.standard_normal(self.num_robots)
+        if self.correlation_time > 0:
+            rho = np.exp(-dt / self.correlation_time)
+            self._z = rho * self._z + np.sqrt(1.0 - rho * rho) * fresh
+        else:
+            self._z = fresh
+        return v_cmd * self.factors(), w_cmd
+
+
+class ActuationDisturbance(Uncertainty):
+    """Random body-velocity offsets (pushes, wheel slip) applied after the limits.
+
+    Each control step, each robot's body gets an extra velocity ``std * N(0, I2)`` (m/s, any
+    direction, including sideways) and turn rate ``angular_std * N(0, 1)`` (rad/s) for that one
+    step, through :meth:`mapf_gym.sim.World.apply_disturbance`. The commanded speeds are not
+    changed; the controller sees the resulting position and heading errors and corrects them.
+
+    Args:
+        std: standard deviation of each velocity component, m/s.
+        angular_std: standard deviation of the turn-rate offset, rad/s.
+    """
+
+    def __init__(self, std: float, angular_std: float = 0.0):
+        self.std = _nonneg("std", std)
+        self.angular_std = _nonneg("angular_std", angular_std)
+
+    def disturbance(
+        self, time: float, dt: float, angles: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Draw this step's offsets."""
+        vel = self.std * self.rng.standard_normal((self.num_robots, 2))
+        ang = self.angular_std * self.rng.standard_normal(self.num_robots)
+        return vel, ang
+
+
+class CommunicationLatency(Uncertainty):
+    """Latency between an action's completion and the release it causes.
+
+    Each release is delayed by ``U(mean - jitter, mean + jitter)`` seconds.
+
+    Args:
+        mean: mean latency, seconds.
+        jitter: half-width of the uniform spread, seconds (``0 <= jitter <= mean``).
+    """
+
+    def __init__(self, mean: float, jitter: float = 0.0):
+        self.mean = _nonneg("mean", mean)
+        self.jitter = _nonneg("jitter", jitter)
+        if self.jitter > self.mean:
+            raise ConfigError(f"jitter ({jitter}) must not exceed mean ({mean}): latency >= 0")
+
+    def release_delay(self, n: int) -> np.ndarray:
+        """``[n]`` latencies, seconds."""
+        if self.jitter == 0:
+            return np.full(int(n), self.mean)
+        return self.mean + self.jitter * self.rng.uniform(-1.0, 1.0, int(n))
+
+
+class Composite(Uncertainty):
+    """Several models at once: commands pass through each in order, offsets and latencies add.
+
+    Each part draws from its own child generator spawned from the one given to :meth:`reset`,
+    so adding a part does not change the random streams of the others.
+
+    Args:
+        parts: the models (nested composites are flattened).
+    """
+
+    def __init__(self, parts: Iterable[Uncertainty]):
+        flat: list[Uncertainty] = []
+        for p in parts:
+            if not isinstance(p, Uncertainty):
+                raise ConfigError(f"Composite parts must be Uncertainty models, got {p!r}")
+            flat.extend(p.parts if isinstance(p, Composite) else [p])
+        self.parts = flat
+
+    def reset(self, rng: np.random.Generator, num_robots: int) -> None:
+        """Reset every part with its own child generator."""
+        super().reset(rng, num_robots)
+        for part, child in zip(self.parts, rng.spawn(len(self.parts))):
+            part.reset(child, num_robots)
+
+    def apply(
+        self, time: float, dt: float, v_cmd: np.ndarray, w_cmd: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Apply every part in order."""
+        for part in self.parts:
+            v_cmd, w_cmd = part.apply(time, dt, v_cmd, w_cmd)
+        return v_cmd, w_cmd
+
+    def disturbance(
+        self, time: float, dt: float, angles: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Sum of the parts' offsets (``None`` if no part has any)."""
+        total = None
+        for part in self.parts:
+            d = part.disturbance(time, dt, angles)
+            if d is not None:
+                total = d if total is None else (total[0] + d[0], total[1] + d[1])
+        return total
+
+    def release_delay(self, n: int) -> np.ndarray:
+        """Sum of the parts' latencies, seconds."""
+        total = np.zeros(int(n))
+        for part in self.parts:
+            total = total + part.release_delay(n)
+        return total
+
+    def __add__(self, other: Uncertainty) -> Composite:
+        if not isinstance(other, Uncertainty):
+            return NotImplemented
+        return Composite([*self.parts, other])
