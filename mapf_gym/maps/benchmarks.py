@@ -299,6 +299,8 @@ def resolve_instance(
         seed: seed of generated substitutes (map and random instance); ``None`` means
             :data:`FALLBACK_SEED`, so runs stay reproducible.
 
+    A scenario written for another map name is used, with a ``UserWarning``.
+
     When the map is generated (no data on disk) and the scenario, given by short name, is
     not on disk either, a random instance of ``agents`` robots is drawn from ``seed``
     instead, with a :class:`GeneratedMapWarning`.
@@ -328,6 +330,13 @@ def resolve_instance(
         return _random_fallback(grid, scen_text, agents, seed)
     entries = read_scen(scen_path)
     k = len(entries) if agents is None else int(agents)
+    others = sorted({Path(e.map_file).name.removesuffix(".map") for e in entries[:k]} - {grid.name})
+    if others:
+        warnings.warn(
+            f"{scen_path}: scenario is for map {others[0]!r}, used on map {grid.name!r}",
+            UserWarning,
+            stacklevel=2,
+        )
     label = f"{scen_path.name.removesuffix('.scen')}:{k}"
     return instance_from_entries(grid, entries, k, path=scen_path, name=label)
 

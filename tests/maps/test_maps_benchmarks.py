@@ -202,3 +202,12 @@ def test_list_scens_and_search_depth(movingai, archive_layout, tmp_path):
     shutil.copytree(archive_layout, deep / ".hidden")
     with pytest.raises(DataNotFoundError):
         locate_map("den312d", deep)
+
+
+def test_scen_for_another_map_warns(movingai):
+    scen = movingai / "scens" / "room-64-64-16-random-1.scen"
+    with pytest.warns(UserWarning, match="for map 'room-64-64-16', used on map 'random-64-64-10'"):
+        try:
+            resolve_instance("random", scen, 3, data_dir=movingai)
+        except ScenarioFormatError:
+            pass  # room starts may fall on random obstacles; the warning comes first
