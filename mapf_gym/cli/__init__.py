@@ -17,7 +17,7 @@ from mapf_gym.cli.common import report_error
 from mapf_gym.errors import MAPFGymError
 
 #: Subcommand modules, in the order ``mapf-gym --help`` lists them.
-COMMANDS: tuple[str, ...] = ("validate", "data")
+COMMANDS: tuple[str, ...] = ("validate", "data", "adg")
 
 
 def build_parser() -> argparse.ArgumentParser:
