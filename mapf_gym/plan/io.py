@@ -24,7 +24,6 @@ Times are timesteps, or seconds for kinodynamic plans. Cells are always returned
 
 from __future__ import annotations
 
-import json
 import os
 import re
 from dataclasses import dataclass
@@ -33,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from mapf_gym.errors import ConfigError, PlanFormatError
+from mapf_gym.plan.io_json import MAX_CELL, format_json_plan, parse_json_plan
 from mapf_gym.plan.types import MODELS, Plan, RobotPath
 
 PathLike = str | os.PathLike[str]
@@ -41,7 +41,6 @@ PathLike = str | os.PathLike[str]
 FORMATS = ("timed", "untimed", "lacam", "json")
 #: Coordinate order each format uses when ``order`` is not given.
 DEFAULT_ORDER = {"timed": "xy", "untimed": "yx", "lacam": "xy", "json": "xy"}
-JSON_TAG, JSON_VERSION = "mapf-gym-plan", 1
 
 _A = re.ASCII
 _INT = r"[-+]?\d+"
@@ -51,8 +50,6 @@ _STEP = re.compile(r"\s*(\d{1,9})\s*:", _A)
 _HEADER = re.compile(r"\s*([A-Za-z_][\w.\-]*)\s*=(.*)", _A)
 _ANY_TUPLE = re.compile(r"\(([^()]*)\)?")
 _DIGITS = str.maketrans("", "", "0123456789")
-_MAX_CELL = 2**31
-_KINDS = {"i": "integers", "u": "integers", "f": "numbers", "b": "booleans", "U": "text"}
 
 
 @dataclass(frozen=True)
@@ -125,14 +122,10 @@ def _numbers(
 
 
 def _cells(vals: np.ndarray, order: str, path: PathLike | None, line: int | None) -> np.ndarray:
-    if len(vals) and np.abs(vals).max() >= _MAX_CELL:
-        raise PlanFormatError(f"cell coordinate beyond +-{_MAX_CELL}", path, line)
+    if len(vals) and np.abs(vals).max() >= MAX_CELL:
+        raise PlanFormatError(f"cell coordinate beyond +-{MAX_CELL}", path, line)
     cells = vals.astype(np.int64)
     return cells[:, ::-1] if order == "yx" else cells
-
-
-def _split_lines(text: str) -> list[str]:
-    return text.split("\n")
 
 
 def _parse_agents(
@@ -141,7 +134,7 @@ def _parse_agents(
     """Parse ``timed`` / ``untimed`` text; returns the paths and whether times are fractional."""
     spec = _SPECS[fmt]
     bodies, cols, lines = [], [], []
-    for no, raw in enumerate(_split_lines(text), 1):
+    for no, raw in enumerate(text.split("\n"), 1):
         if not raw.strip():
             continue
         m = _AGENT.match(raw)
@@ -182,7 +175,7 @@ def _parse_lacam(text: str, order: str, path: PathLike | None) -> tuple[list[Rob
     notes: list[str] = []
     bodies, cols, lines = [], [], []
     in_solution = False
-    for no, raw in enumerate(_split_lines(text), 1):
+    for no, raw in enumerate(text.split("\n"), 1):
         if not raw.strip():
             continue
         m = _STEP.match(raw)
@@ -229,100 +222,40 @@ def _parse_lacam(text: str, order: str, path: PathLike | None) -> tuple[list[Rob
     return [RobotPath(cells[: last[i] + 2, i], np.arange(last[i] + 2)) for i in range(n)], meta
 
 
-def _json_array(value: object, kinds: str, what: str, path: PathLike | None) -> np.ndarray:
-    try:
-        arr = np.asarray(value)
-    except (ValueError, TypeError, OverflowError) as exc:
-        raise PlanFormatError(f"{what}: not a rectangular array of numbers ({exc})", path) from None
-    if arr.size and arr.dtype.kind not in kinds:
-        found = (
-            "fractional numbers"
-            if arr.dtype.kind == "f"
-            else _KINDS.get(arr.dtype.kind, "other values")
-        )
-        raise PlanFormatError(f"{what}: expected {_KINDS[kinds[-1]]}, found {found}", path)
-    return arr
-
-
-def _parse_json(text: str, path: PathLike | None) -> tuple[list[RobotPath], str, dict]:
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise PlanFormatError(
-            f"invalid JSON: {exc.msg} at column {exc.colno}", path, exc.lineno
-        ) from None
-    except RecursionError:
-        raise PlanFormatError("invalid JSON: nested too deeply", path) from None
-    if not isinstance(doc, dict) or doc.get("format") != JSON_TAG:
-        raise PlanFormatError(
-            f"not a mapf-gym plan: expected an object with format={JSON_TAG!r}", path
-        )
-    extra = set(doc) - {"format", "version", "model", "metadata", "paths"}
-    if extra or doc.get("version") != JSON_VERSION:
-        raise PlanFormatError(f"expected version {JSON_VERSION} and no keys {sorted(extra)}", path)
-    model, meta, paths = doc.get("model", "standard"), doc.get("metadata", {}), doc.get("paths")
-    if model not in MODELS or not isinstance(meta, dict) or not isinstance(paths, list):
-        raise PlanFormatError(f"need model in {MODELS}, metadata an object, paths a list", path)
-    out = []
-    for i, p in enumerate(paths):
-        if not isinstance(p, dict) or not {"cells", "times"} <= set(p) <= {
-            "cells",
-            "times",
-            "headings",
-        }:
-            raise PlanFormatError(
-                f"robot {i}: a path is an object with cells, times[, headings]", path
-            )
-        cells = _json_array(p["cells"], "iu", f"robot {i} cells", path)
-        times = _json_array(p["times"], "iuf", f"robot {i} times", path).astype(np.float64)
-        hd = (
-            None
-            if p.get("headings") is None
-            else _json_array(p["headings"], "iu", f"robot {i} headings", path)
-        )
-        if not np.all(np.isfinite(times)) or (cells.size and np.abs(cells).max() >= _MAX_CELL):
-            raise PlanFormatError(f"robot {i}: times must be finite and cells in range", path)
-        if hd is not None and hd.size and (hd.min() < 0 or hd.max() > 3):
-            raise PlanFormatError(f"robot {i}: headings must be 0..3", path)
-        try:
-            out.append(RobotPath(cells, times, hd))
-        except PlanFormatError as exc:
-            raise PlanFormatError(f"robot {i}: {exc.reason}", path) from None
-    return out, model, meta
-
-
 def detect_format(text: str, path: PathLike | None = None) -> str:
     """Tell the format of plan text from its first non-blank line.
 
     Raises:
         PlanFormatError: if the text looks like none of :data:`FORMATS`.
+
+    >>> detect_format("Agent 0: (3,4)->(3,5)->")
+    'untimed'
     """
-    body = text.lstrip("\ufeff \t\r\n")
-    if body.startswith("{"):
+    text = text.removeprefix("\ufeff")
+    first = re.search(r"\S", text)
+    if first is None:
+        raise PlanFormatError("empty plan file", path)
+    if text[first.start()] == "{":
         return "json"
-    offset = 0
-    for no, raw in enumerate(_split_lines(text), 1):
-        line = raw.strip().lstrip("\ufeff")
-        offset += len(raw) + 1
-        if not line:
-            continue
-        if _AGENT.match(line) is not None:
-            t = _ANY_TUPLE.search(text, offset - len(raw) - 1 + raw.index(":") + 1)
-            fields = None if t is None else t.group(1).count(",") + 1
-            if fields in (None, 3):  # no tuple at all: let the parser name the empty agent
-                return "timed"
-            if fields == 2:
-                return "untimed"
-            raise PlanFormatError(f"{fields}-field tuples: neither (x,y,t) nor (x,y)", path, no)
-        if _STEP.match(line) or _HEADER.match(line):
-            return "lacam"
-        raise PlanFormatError(
-            f"unknown plan format: expected 'Agent i:...', 't:(x,y),...', 'key=value' or JSON, "
-            f"found {line[:40]!r}",
-            path,
-            no,
-        )
-    raise PlanFormatError("empty plan file", path)
+    start = first.start()
+    end = text.find("\n", start)
+    line, no = text[start : len(text) if end < 0 else end], text.count("\n", 0, start) + 1
+    if (m := _AGENT.match(line)) is not None:
+        t = _ANY_TUPLE.search(text, start + m.end())
+        fields = None if t is None else t.group(1).count(",") + 1
+        if fields in (None, 3):  # no tuple at all: let the parser name the empty agent
+            return "timed"
+        if fields == 2:
+            return "untimed"
+        raise PlanFormatError(f"{fields}-field tuples: neither (x,y,t) nor (x,y)", path, no)
+    if _STEP.match(line) or _HEADER.match(line):
+        return "lacam"
+    raise PlanFormatError(
+        "unknown plan format: expected 'Agent i:...', 't:(x,y),...', 'key=value' or JSON, "
+        f"found {line.strip()[:40]!r}",
+        path,
+        no,
+    )
 
 
 def _check_choice(name: str, value: str | None, choices: tuple[str, ...]) -> None:
@@ -367,8 +300,8 @@ def parse_plan(
     if path is not None:
         meta["source"] = str(path)
     if fmt == "json":
-        paths, file_model, meta = _parse_json(text, path)
-        return Plan(tuple(paths), model or file_model, meta)
+        plan = parse_json_plan(text, path)
+        return plan if model is None else Plan(plan.paths, model, plan.metadata)
     if fmt == "lacam":
         paths, extra = _parse_lacam(text, order, path)
         return Plan(tuple(paths), model or "unknown", meta | extra)
@@ -421,22 +354,6 @@ def _time_text(plan: Plan) -> list[list[str]]:
     return out
 
 
-def _format_json(plan: Plan) -> str:
-    def default(value: object) -> object:
-        if isinstance(value, np.ndarray):
-            return value.tolist()
-        if isinstance(value, np.generic):
-            return value.item()
-        if isinstance(value, Path):
-            return str(value)
-        raise ConfigError(f"plan metadata holds a {type(value).__name__}, which JSON cannot store")
-
-    head = {"format": JSON_TAG, "version": JSON_VERSION, "model": plan.model}
-    meta = json.dumps(plan.metadata, default=default, allow_nan=False)
-    rows = ",\n".join("  " + json.dumps(p.to_dict(), allow_nan=False) for p in plan.paths)
-    return json.dumps(head)[:-1] + f', "metadata": {meta},\n "paths": [\n{rows}\n]}}\n'
-
-
 def format_plan(
     plan: Plan, format: str = "timed", order: str | None = None, *, drop_headings: bool = False
 ) -> str:
@@ -460,7 +377,7 @@ def format_plan(
     _check_choice("format", format, FORMATS)
     _check_choice("order", order, ("xy", "yx"))
     if format == "json":
-        return _format_json(plan)
+        return format_json_plan(plan)
     order = order or DEFAULT_ORDER[format]
     if plan.num_robots == 0:
         raise ConfigError(f"a plan with no robots cannot be written as {format}; use json")

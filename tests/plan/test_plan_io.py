@@ -94,6 +94,13 @@ def test_json_metadata_numpy_values_and_unserialisable():
     assert parse_plan(format_plan(plan, "json")).metadata == {"n": 3, "a": [0, 1], "x": 0.5}
     with pytest.raises(ConfigError, match="object"):
         format_plan(Plan(GRID.paths, metadata={"bad": object()}), "json")
+    with pytest.raises(ConfigError, match="JSON"):
+        format_plan(Plan(GRID.paths, metadata={"nan": float("nan")}), "json")
+    inf = Plan((RobotPath([(0, 0), (1, 0)], [0, float("inf")]),), model="kinodynamic")
+    with pytest.raises(ConfigError):
+        format_plan(inf, "json")
+    with pytest.raises(ConfigError, match="not finite"):
+        format_plan(inf, "timed")
 
 
 def test_timed_continuous_round_trip(tmp_path):
@@ -237,7 +244,7 @@ def doc(**path):
         (doc(cells=[[1, 2], [3]], times=[0, 1]), "rectangular"),
         (doc(cells=[[1, 2]], times=[float("nan")]), "finite"),
         (doc(cells=[[1, 2]], times=[0], headings=[5]), "0..3"),
-        (doc(cells=[[1, 2]], times=[0], speed=[1]), "cells, times"),
+        (doc(cells=[[1, 2]], times=[0], speed=[1]), "an object with"),
         (doc(cells=[], times=[]), "robot 0"),
         (json.dumps({"format": "mapf-gym-plan", "version": 2, "paths": []}), "version 1"),
         (json.dumps({"format": "mapf-gym-plan", "version": 1, "paths": {}}), "paths a list"),

@@ -41,6 +41,7 @@ def test_every_file_is_in_the_table(smart_plans, table):
     assert {f.name for f in plan_files(smart_plans)} == names
 
 
+@pytest.mark.slow
 def test_smart_plans_read_validate_and_match_published_soc(smart_plans, movingai, table):
     for f in plan_files(smart_plans):
         m = re.fullmatch(r"(.+)-random-1-(\d+)\.paths\.txt", f.name)
