@@ -180,7 +180,7 @@ def locate_map(
     """
     text = os.fspath(name_or_path)
     path = Path(text).expanduser()
-    if path.is_file():
+    if _looks_like_path(text) and path.is_file():
         return MapSource(path.name.removesuffix(".map"), path, False)
     if _looks_like_path(text) and not (path.parent == Path(".") and text.endswith(".map")):
         raise DataNotFoundError(f"map file {text!r} does not exist (or is not a file)")
@@ -260,7 +260,7 @@ def find_scen(map_name: str, scen: PathLike = "random-1", data_dir: PathLike | N
 def _find_scen(map_name: str, text: str, root: Path, near: tuple[Path, ...]) -> Path:
     """:func:`find_scen`, also trying the scenario folders next to the ``near`` folders."""
     path = Path(text).expanduser()
-    if path.is_file():
+    if _looks_like_path(text) and path.is_file():
         return path
     if _looks_like_path(text):
         if not (path.parent == Path(".") and text.endswith(".scen")):

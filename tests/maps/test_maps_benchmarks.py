@@ -211,3 +211,13 @@ def test_scen_for_another_map_warns(movingai):
             resolve_instance("random", scen, 3, data_dir=movingai)
         except ScenarioFormatError:
             pass  # room starts may fall on random obstacles; the warning comes first
+
+
+def test_bare_names_are_names_even_if_a_file_exists(movingai, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "maze").write_text("not a map")
+    (tmp_path / "random-1").write_text("not a scenario")
+    assert locate_map("maze", movingai).path == movingai / "maps" / "maze-32-32-4.map"
+    assert find_scen("maze", "random-1", movingai).parent == movingai / "scens"
+    shutil.copy(movingai / "maps" / "empty-32-32.map", tmp_path / "mine.map")
+    assert locate_map("mine.map", movingai).path == Path("mine.map")
