@@ -127,6 +127,10 @@ def test_benchmark_names_with_shared_data(movingai, smart_plans, capsys):
     result = json.loads(out)
     assert code == 0 and result["valid"] and result["soc"] == 506 and result["makespan"] == 43
     assert result["robots"] == 20 and result["format"] == "timed"
+    # a map file with a short scenario name found next to it (../scens), --scen defaulting
+    map_file = str(movingai / "maps" / "empty-32-32.map")
+    code, out, _ = run_cli(capsys, "--map", map_file, "--plan", str(plan))
+    assert code == 0 and "sum of costs: 506 timesteps" in out and "valid: yes" in out
 
 
 @pytest.mark.skipif(shutil.which("mapf-gym") is None, reason="console script not installed")
