@@ -31,15 +31,9 @@ import numpy as np
 
 from mapf_gym.aliases import HEADING_ANGLES
 from mapf_gym.errors import ConfigError
+from mapf_gym.execution import kernels as K
 from mapf_gym.execution.release import ReleaseState
-from mapf_gym.execution.segments import (
-    HEADING_UNITS,
-    MOVE,
-    TURN,
-    check_actions,
-    count_passed,
-    straight_runs,
-)
+from mapf_gym.execution.segments import MOVE, TURN, check_actions, straight_runs
 from mapf_gym.execution.stall import describe_stall
 from mapf_gym.sim.trajectory import Trajectory
 
@@ -66,9 +60,11 @@ class ADGExecutor:
         world: a :class:`mapf_gym.sim.World` with one body per ADG robot.
         adg: the :class:`mapf_gym.adg.ADG` to execute.
         controller: a :class:`mapf_gym.sim.MotionController` for the same robots.
-        uncertainty: an uncertainty model (``mapf_gym.sim.uncertainty``) or ``None``.
-        rng: the random generator the uncertainty model draws from (required when
-            ``uncertainty`` is given).
+        uncertainty: an uncertainty model (``mapf_gym.sim.uncertainty``), or ``None`` for the
+            world's own (the world applies it to the motion; the executor uses its release
+            latency). Given to a world without one, it is attached to the world.
+        rng: the random generator the uncertainty model draws from (required when there is
+            an uncertainty model); every :meth:`reset` continues its stream.
         stall_time: seconds without progress (no action completed and no robot moved more
             than ``stall_distance``) after which execution ends as ``"stalled"``.
         stall_distance: metres a robot must move to count as progress.
@@ -95,6 +91,12 @@ class ADGExecutor:
         max_time: float | None = None,
         record_rate: float | None = None,
     ):
+        if uncertainty is None:
+            uncertainty = world.uncertainty
+        elif world.uncertainty is None:
+            world.uncertainty = uncertainty
+        elif world.uncertainty is not uncertainty:
+            raise ConfigError("the world already has another uncertainty model")
         if uncertainty is not None and rng is None:
             raise ConfigError("an uncertainty model needs an explicit rng")
         if not stall_time > 0 or not stall_distance > 0:
@@ -121,7 +123,7 @@ class ADGExecutor:
     def _setup_adg(self, adg: Any) -> None:
         self.num_robots = int(adg.num_robots)
         self._offsets = np.asarray(adg.offsets, dtype=np.int64)
-        self._kind = np.asarray(adg.kind, dtype=np.int64)
+        self._kind = np.ascontiguousarray(adg.kind, dtype=np.int64)
         self._heading = np.asarray(adg.heading, dtype=np.int64)
         self._end_pos = np.asarray(adg.end_pos, dtype=np.float64).reshape(-1, 2)
         start_pos = np.asarray(adg.start_pos, dtype=np.float64).reshape(-1, 2)
@@ -147,6 +149,20 @@ class ADGExecutor:
         self._releases = ReleaseState(self._offsets, *adg_edges(adg))
         self._last_is_move = np.zeros(self.num_robots, dtype=bool)
         self._last_is_move[has] = self._kind[self._last[has] - 1] == MOVE
+        self._completed = np.zeros(max(len(self._kind), 1), dtype=np.int64)
+        self._no_actions = np.zeros(0, dtype=np.int64)
+        self._params = np.zeros(8)
+        p = self._params
+        p[K.P_TOL] = self.robot.position_tolerance
+        p[K.P_REST] = self.robot.rest_speed
+        p[K.P_HTOL] = self.robot.heading_tolerance
+        p[K.P_ALPHA] = self.robot.max_angular_acceleration
+        p[K.P_HOLD], p[K.P_TURN], p[K.P_DRIVE] = (
+            self._hold_mode,
+            self._turn_mode,
+            self._drive_mode,
+        )
+        p[K.P_STALL_D] = self.stall_distance
 
     def _default_max_time(self) -> float:
         """A generous time limit: 20 times the longest solo rest-to-rest run, plus 10 min."""
@@ -164,10 +180,9 @@ class ADGExecutor:
         """Put every robot back on its start pose and forget all progress."""
         n = self.num_robots
         angles = HEADING_ANGLES[self._start_headings].astype(np.float64)
-        self.world.reset(self._start_positions.copy(), angles)
+        seed = self.rng if self.uncertainty is not None else None
+        self.world.reset(self._start_positions.copy(), angles, seed=seed)
         self.controller.reset()
-        if self.uncertainty is not None:
-            self.uncertainty.reset(self.rng, n)
         self._latency = self.uncertainty is not None and _has_latency(self.uncertainty)
         self._releases.reset()
         self._cur = self._first.copy()
@@ -189,10 +204,12 @@ class ADGExecutor:
         self._last_progress = 0.0
         self._samples: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
         self._next_sample = 0.0
-        self._replan(np.arange(n))
-        self._check_finished()
+        self._q_next = math.inf
+        self._changed = np.zeros(n, dtype=bool)
+        self._num_finished = 0
+        self._replan_all()
         self._record(force=True)
-        if self._finished.all():
+        if self._num_finished == n:
             self._status = "completed"
 
     # ---- the control step ---------------------------------------------------------------
@@ -217,144 +234,59 @@ class ADGExecutor:
         if speed_scale is not None:
             scale = np.clip(np.asarray(speed_scale, dtype=np.float64), 0.0, 1.0)
             v_cmd, w_cmd = v_cmd * scale, w_cmd * scale
-        if self.uncertainty is not None:
-            v_cmd, w_cmd = self.uncertainty.apply(w.time, self.robot.control_dt, v_cmd, w_cmd)
         w.step(v_cmd, w_cmd)
         self._steps += 1
-        progressed = self._update()
-        self._check_finished()
+        late, n_late = self._due_deliveries()
+        r = self._releases
+        nc, n_fin, moved = K.step_kernel(
+            w.positions, w.angles, w.speeds, w.angular_speeds, float(w.time), self._anchor,
+            self._cur, self._seg_end, self._dir, self._mode, self._target_pos,
+            self._target_angle, self._settle, self._finished, self._finish_times,
+            self._changed, self._kind, self._heading, self._end_pos, self._run_end,
+            self._goal_pos, self._last_is_move, self._last, r.pending, r.delivered,
+            r.succ_ptr, r.succ, r.robot_of, r.released_end, late, n_late,
+            not self._latency, self._completed, self._params,
+        )  # fmt: skip
+        if nc and self._latency:
+            self._queue(self._completed[:nc].copy())
+        self._num_finished += n_fin
         self._record()
-        self._check_end(progressed)
+        self._check_end(nc > 0 or moved)
         return self._status is not None
 
-    def _update(self) -> bool:
-        """Confirm passed actions, deliver completions, re-plan changed robots."""
-        w = self.world
-        pos = w.positions
-        changed = [np.flatnonzero(self._settle)]
-        done_actions = []
-        driving = np.flatnonzero(self._seg_end >= 0)
-        if len(driving):
-            cur = self._cur[driving]
-            k = count_passed(
-                pos[driving],
-                cur,
-                self._seg_end[driving],
-                self._end_pos,
-                self._dir[driving],
-                self.robot.position_tolerance,
-            )
-            hit = k > 0
-            if hit.any():
-                robots, cur, k = driving[hit], cur[hit], k[hit]
-                offs = np.arange(int(k.sum())) - np.repeat(np.cumsum(k) - k, k)
-                done_actions.append(np.repeat(cur, k) + offs)
-                self._cur[robots] += k
-                changed.append(robots)
-        turning = np.flatnonzero(self._mode == self._turn_mode)
-        if len(turning):
-            ok = self.controller.turned(
-                w.angles[turning], w.angular_speeds[turning], self._target_angle[turning]
-            )
-            robots = turning[np.asarray(ok, dtype=bool)]
-            if len(robots):
-                done_actions.append(self._cur[robots].copy())
-                self._cur[robots] += 1
-                self._mode[robots] = self._hold_mode
-                changed.append(robots)
-        completed = np.concatenate(done_actions) if done_actions else np.zeros(0, np.int64)
-        changed.append(self._deliver(completed))
-        idx = np.unique(np.concatenate(changed))
-        if len(idx):
-            self._replan(idx)
-        return len(completed) > 0
+    def _queue(self, completed: np.ndarray) -> None:
+        """Hold completions back for their communication latency."""
+        delay = np.asarray(self.uncertainty.release_delay(len(completed)), dtype=np.float64)
+        self._q_due = np.concatenate([self._q_due, self.world.time + np.maximum(delay, 0.0)])
+        self._q_act = np.concatenate([self._q_act, completed])
+        self._q_next = float(self._q_due.min())
 
-    def _deliver(self, completed: np.ndarray) -> np.ndarray:
-        """Pass completions to the release state now or after the latency.
-
-        Returns the robots whose releases grew.
-        """
-        if not self._latency:
-            return self._releases.deliver(completed)
-        t = self.world.time
-        if len(completed):
-            delay = np.asarray(self.uncertainty.release_delay(len(completed)), dtype=np.float64)
-            self._q_due = np.concatenate([self._q_due, t + np.maximum(delay, 0.0)])
-            self._q_act = np.concatenate([self._q_act, completed])
-        if not len(self._q_due):
-            return np.zeros(0, dtype=np.int64)
-        due = self._q_due <= t + 1e-12
-        if not due.any():
-            return np.zeros(0, dtype=np.int64)
-        acts = self._q_act[due]
+    def _due_deliveries(self) -> tuple[np.ndarray, int]:
+        """Late completions that reach the releases now."""
+        if not self._latency or self.world.time + 1e-9 < self._q_next:
+            return self._no_actions, 0
+        due = self._q_due <= self.world.time + 1e-9
+        acts = np.ascontiguousarray(self._q_act[due])
         self._q_due, self._q_act = self._q_due[~due], self._q_act[~due]
-        return self._releases.deliver(acts)
+        self._q_next = float(self._q_due.min()) if len(self._q_due) else math.inf
+        return acts, len(acts)
 
-    def _replan(self, idx: np.ndarray) -> None:
-        """Choose mode and target of robots ``idx`` from their next action and releases."""
-        cur = self._cur[idx]
-        rel = self._releases.released_end[idx]
-        rel = np.maximum(rel, cur)  # own completions may run ahead of late deliveries
-        self._seg_end[idx] = -1
-        self._settle[idx] = False
-        done = cur >= self._last[idx]
-        ready = ~done & (cur < rel)
-        safe_cur = np.minimum(cur, max(len(self._kind) - 1, 0))
-        is_move = ready & (self._kind[safe_cur] == MOVE) if len(self._kind) else ready
-        is_turn = ready & ~is_move
-        waiting = ~done & ~ready
-        # Finished their actions: drive onto the goal (after a move) or hold (after a turn).
-        d = idx[done]
-        goal_drive = d[self._last_is_move[d]]
-        self._mode[goal_drive] = self._drive_mode
-        self._target_pos[goal_drive] = self._goal_pos[goal_drive]
-        self._mode[d[~self._last_is_move[d]]] = self._hold_mode
-        # Waiting for a release: keep settling onto the last drive target, or hold.
-        wt = idx[waiting]
-        self._mode[wt[self._mode[wt] != self._drive_mode]] = self._hold_mode
-        # Released straight moves: one drive segment up to the end of what is released.
-        m, mc = idx[is_move], cur[is_move]
-        if len(m):
-            seg_end = np.minimum(self._run_end[mc], rel[is_move] - 1)
-            self._seg_end[m] = seg_end
-            self._dir[m] = HEADING_UNITS[self._heading[mc]]
-            self._target_pos[m] = self._end_pos[seg_end]
-            self._mode[m] = self._drive_mode
-        # Released turns: come to rest on the drive target first, then turn in place.
-        t, tc = idx[is_turn], cur[is_turn]
-        if len(t):
-            moving = self._mode[t] == self._drive_mode
-            if moving.any():
-                tm = t[moving]
-                w = self.world
-                rest = np.asarray(
-                    self.controller.at_target(w.positions[tm], w.speeds[tm], self._target_pos[tm]),
-                    dtype=bool,
-                )
-                self._settle[tm[~rest]] = True
-                ready_turn = np.ones(len(t), dtype=bool)
-                ready_turn[np.flatnonzero(moving)[~rest]] = False
-                t, tc = t[ready_turn], tc[ready_turn]
-            self._mode[t] = self._turn_mode
-            self._target_angle[t] = HEADING_ANGLES[self._heading[tc]]
+    def _replan_all(self) -> None:
+        """Choose every robot's mode and target from scratch (at reset)."""
+        w, r = self.world, self._releases
+        for i in range(self.num_robots):
+            K.replan_robot(
+                i, w.positions, w.speeds, self._cur, self._seg_end, self._dir, self._mode,
+                self._target_pos, self._target_angle, self._settle, self._finished,
+                self._kind, self._heading, self._end_pos, self._run_end, self._goal_pos,
+                self._last_is_move, self._last, r.released_end, self._params,
+            )  # fmt: skip
+        self._num_finished += K.finish_check(
+            w.positions, w.speeds, float(w.time), self._cur, self._last, self._goal_pos,
+            self._finished, self._finish_times, self._mode, self._seg_end, self._params,
+        )  # fmt: skip
 
     # ---- finishing, recording, ending ---------------------------------------------------
-
-    def _check_finished(self) -> None:
-        """Mark robots finished once their last action is done and they rest at the goal."""
-        cand = np.flatnonzero(~self._finished & (self._cur >= self._last))
-        if not len(cand):
-            return
-        w = self.world
-        rest = np.asarray(
-            self.controller.at_target(w.positions[cand], w.speeds[cand], self._goal_pos[cand]),
-            dtype=bool,
-        )
-        done = cand[rest]
-        if len(done):
-            self._finished[done] = True
-            self._finish_times[done] = w.time
-            self._mode[done] = self._hold_mode
 
     def _record(self, force: bool = False) -> None:
         if self.record_rate is None:
@@ -375,12 +307,11 @@ class ADGExecutor:
 
     def _check_end(self, progressed: bool) -> None:
         w = self.world
-        if self._finished.all():
+        if self._num_finished == self.num_robots:
             self._status = "completed"
             self._record(force=True)
             return
-        moved = np.abs(w.positions - self._anchor).max(axis=1, initial=0.0)
-        if progressed or (len(moved) and moved.max() > self.stall_distance):
+        if progressed:
             self._anchor = np.array(w.positions, dtype=np.float64)
             self._last_progress = w.time
         elif w.time - self._last_progress >= self.stall_time:
@@ -489,8 +420,11 @@ class ADGExecutor:
 
 
 def _has_latency(model: Any) -> bool:
-    """Whether an uncertainty model delays releases (it has a non-trivial release_delay)."""
-    probe = getattr(model, "has_latency", None)
-    if probe is not None:
-        return bool(probe() if callable(probe) else probe)
-    return hasattr(model, "release_delay")
+    """Whether an uncertainty model delays releases (a latency model, or a custom one)."""
+    from mapf_gym.sim import uncertainty as u
+
+    if isinstance(model, u.Composite):
+        return any(_has_latency(p) for p in model.parts)
+    if isinstance(model, u.CommunicationLatency):
+        return model.mean > 0 or model.jitter > 0
+    return type(model).release_delay is not u.Uncertainty.release_delay

@@ -56,7 +56,7 @@ def make_executor(
         )
     if adg is None:
         adg = build_adg(plan, instance, split_moves=split_moves)
-    world = World(instance.grid, robot=robot)
+    world = World(instance.grid, robot=robot, uncertainty=uncertainty)
     controller = MotionController(robot, instance.num_robots)
     rng = np.random.default_rng(seed)
     return ADGExecutor(

@@ -12,6 +12,7 @@ work per robot.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from mapf_gym.aliases import HEADING_STEPS
 from mapf_gym.errors import ExecutionError
@@ -56,92 +57,46 @@ def straight_runs(kind: np.ndarray, heading: np.ndarray, robot: np.ndarray) -> n
     return np.minimum.accumulate(stops[::-1])[::-1].astype(np.int64)
 
 
-def segment_ends(current: np.ndarray, released_end: np.ndarray, run_end: np.ndarray) -> np.ndarray:
-    """Last action of the drive segment each robot can execute now.
-
-    Args:
-        current: int array ``[n]``: each robot's next action to execute (global index).
-        released_end: int array ``[n]``: one past the robot's last released action (global).
-        run_end: the :func:`straight_runs` array of the ADG.
-
-    Returns:
-        int array ``[n]``: the global index of the segment's last action, or ``-1`` where the
-        robot's next action is not released (or it has none left).
-
-    >>> run_end = np.array([2, 2, 2, 3])
-    >>> segment_ends(np.array([0, 1, 3]), np.array([2, 4, 3]), run_end)
-    array([ 1,  2, -1])
-    """
-    current = np.asarray(current, dtype=np.int64)
-    released_end = np.asarray(released_end, dtype=np.int64)
-    out = np.full(len(current), -1, dtype=np.int64)
-    ok = current < released_end
-    if ok.any():
-        out[ok] = np.minimum(run_end[current[ok]], released_end[ok] - 1)
-    return out
-
-
-def remaining_along(
-    positions: np.ndarray, targets: np.ndarray, directions: np.ndarray
-) -> np.ndarray:
-    """Signed distance (m) still to drive along each direction to reach each target point.
-
-    Negative once the robot's centre has passed the target (its projection onto the drive
-    direction lies beyond it).
-
-    >>> remaining_along(np.array([[0.5, 0.5]]), np.array([[2.5, 0.5]]), np.array([[1.0, 0.0]]))
-    array([2.])
-    """
-    d = targets - positions
-    return d[:, 0] * directions[:, 0] + d[:, 1] * directions[:, 1]
-
-
-def count_passed(
-    positions: np.ndarray,
-    current: np.ndarray,
-    seg_end: np.ndarray,
+@njit(cache=True)
+def advance_passed(  # pragma: no cover - compiled
+    px: float,
+    py: float,
+    cur: int,
+    seg_end: int,
     end_pos: np.ndarray,
-    directions: np.ndarray,
+    dx: float,
+    dy: float,
     tolerance: float,
-) -> np.ndarray:
-    """How many actions of its drive segment each driving robot has passed.
+) -> int:
+    """First action of a drive segment that the robot has not passed yet.
 
-    The action ``a`` is passed once the robot's centre, projected onto the drive direction, is
-    within ``tolerance`` metres of ``end_pos[a]`` or beyond it. Actions are passed in order,
-    so the count is the number of consecutive passed actions from ``current``.
+    The action ``a`` is passed once the robot's centre ``(px, py)``, projected onto the unit
+    drive direction ``(dx, dy)``, is within ``tolerance`` metres of ``end_pos[a]`` or beyond
+    it. Actions are passed in order.
 
     Args:
-        positions: float array ``[n, 2]`` of robot centres, metres.
-        current: int array ``[n]``: next action of each robot (global index).
-        seg_end: int array ``[n]``: last action of each robot's drive segment.
-        end_pos: float array ``[A, 2]``: end point of every action, metres.
-        directions: float array ``[n, 2]``: unit drive direction of each robot.
+        px: robot centre x, metres.
+        py: robot centre y, metres.
+        cur: its next action (global index).
+        seg_end: last action of its drive segment (global index).
+        end_pos: ``[A, 2]`` action end points, metres.
+        dx: unit drive direction, x component.
+        dy: unit drive direction, y component.
         tolerance: metres.
 
     Returns:
-        int array ``[n]`` in ``0 .. seg_end - current + 1``.
+        An index in ``cur .. seg_end + 1``: every action before it is passed.
 
-    >>> count_passed(np.array([[1.51, 0.5]]), np.array([0]), np.array([2]),
-    ...              np.array([[1.0, 0.5], [1.5, 0.5], [2.0, 0.5]]), np.array([[1.0, 0.0]]),
-    ...              0.02)
-    array([2])
+    >>> ends = np.array([[1.0, 0.5], [1.5, 0.5], [2.0, 0.5]])
+    >>> advance_passed(1.49, 0.5, 0, 2, ends, 1.0, 0.0, 0.02)
+    2
     """
-    n = len(current)
-    passed = np.zeros(n, dtype=np.int64)
-    if n == 0:
-        return passed
-    idx = np.arange(n)
-    cur = np.asarray(current, dtype=np.int64).copy()
-    while len(idx):
-        rem = remaining_along(positions[idx], end_pos[cur], directions[idx])
-        hit = rem <= tolerance
-        if not hit.any():
+    while cur <= seg_end:
+        remaining = (end_pos[cur, 0] - px) * dx + (end_pos[cur, 1] - py) * dy
+        if remaining > tolerance:
             break
-        idx, cur = idx[hit], cur[hit]
-        passed[idx] += 1
-        more = cur < seg_end[idx]
-        idx, cur = idx[more], cur[more] + 1
-    return passed
+        cur += 1
+    return cur
 
 
 def heading_before(

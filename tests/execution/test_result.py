@@ -8,9 +8,18 @@ from mapf_gym.execution.result import ExecutionResult
 
 
 def _result(**kw):
-    base = dict(status="completed", finish_times=np.array([2.0, 4.0, 9.0]), contacts=0,
-                wall_contacts=1, min_separation=0.6, sim_time=9.1, wall_time=0.5, steps=91,
-                num_actions=12, features={"num_type2_edges": 3, "num_robots": 99})
+    base = dict(
+        status="completed",
+        finish_times=np.array([2.0, 4.0, 9.0]),
+        contacts=0,
+        wall_contacts=1,
+        min_separation=0.6,
+        sim_time=9.1,
+        wall_time=0.5,
+        steps=91,
+        num_actions=12,
+        features={"num_type2_edges": 3, "num_robots": 99},
+    )
     base.update(kw)
     return ExecutionResult(**base)
 
@@ -31,8 +40,18 @@ def test_unfinished_robots_make_aet_nan_and_json_null():
 
 def test_to_dict_has_cli_keys_and_features_without_clobbering():
     d = _result().to_dict()
-    for key in ("aet", "makespan", "status", "contacts", "wall_contacts", "min_separation",
-                "sim_time", "wall_time", "finish_times", "num_type2_edges"):
+    for key in (
+        "aet",
+        "makespan",
+        "status",
+        "contacts",
+        "wall_contacts",
+        "min_separation",
+        "sim_time",
+        "wall_time",
+        "finish_times",
+        "num_type2_edges",
+    ):
         assert key in d
     assert d["num_robots"] == 3  # the result's own key wins over a feature of the same name
     assert "AET" in _result().summary()

@@ -1,0 +1,203 @@
+"""Compiled (numba) per-control-step update of :class:`~mapf_gym.execution.ADGExecutor`.
+
+One pass over the robots confirms passed moves and finished turns, one over the completions
+delivers them to the releases, one re-plans only the robots whose state changed, and one
+checks who has finished. A control step for 1000 robots costs a few microseconds here.
+
+State arrays (``[N]`` per robot unless noted), shared with the executor:
+    cur: next action (global index); seg_end: last action of the drive segment, ``-1`` when
+    not driving one; dirs ``[N, 2]``: unit drive direction; mode: controller mode (int8);
+    tpos ``[N, 2]``: drive target (m); tang: turn target (rad); settle: waits to come to rest
+    before a turn; finished; finish_t (s); changed: scratch flags.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from mapf_gym.aliases import HEADING_ANGLES
+from mapf_gym.execution.release import deliver_kernel
+from mapf_gym.execution.segments import HEADING_UNITS, MOVE, advance_passed
+
+_ANGLES = HEADING_ANGLES.astype(np.float64)
+_UNITS = HEADING_UNITS.astype(np.float64)
+
+# params layout
+P_TOL, P_REST, P_HTOL, P_ALPHA, P_HOLD, P_TURN, P_DRIVE, P_STALL_D = range(8)
+
+
+@njit(cache=True, inline="always")
+def _wrap(a: float) -> float:  # pragma: no cover - compiled
+    return a + 2.0 * math.pi * math.floor((math.pi - a) / (2.0 * math.pi))
+
+
+@njit(cache=True)
+def replan_robot(  # pragma: no cover - compiled
+    i, pos, spd, cur, seg_end, dirs, mode, tpos, tang, settle, finished,
+    kind, heading, end_pos, run_end, goal_pos, last_is_move, last, released_end, params,
+):  # fmt: skip
+    """Choose mode and target of robot ``i`` from its next action and its releases."""
+    hold, turn, drive = np.int8(params[P_HOLD]), np.int8(params[P_TURN]), np.int8(params[P_DRIVE])
+    c = cur[i]
+    rel = max(released_end[i], c)  # own completions may run ahead of late deliveries
+    seg_end[i] = -1
+    settle[i] = False
+    if c >= last[i]:  # all actions done: settle onto the goal after a move, else hold
+        if finished[i] or not last_is_move[i]:
+            mode[i] = hold
+        else:
+            mode[i] = drive
+            tpos[i, 0] = goal_pos[i, 0]
+            tpos[i, 1] = goal_pos[i, 1]
+        return
+    if c >= rel:  # waiting for a release: keep settling onto the last drive target, or hold
+        if mode[i] != drive:
+            mode[i] = hold
+        return
+    if kind[c] == MOVE:  # one drive segment up to the run's end or the end of the release
+        se = min(run_end[c], rel - 1)
+        seg_end[i] = se
+        h = heading[c]
+        dirs[i, 0] = _UNITS[h, 0]
+        dirs[i, 1] = _UNITS[h, 1]
+        tpos[i, 0] = end_pos[se, 0]
+        tpos[i, 1] = end_pos[se, 1]
+        mode[i] = drive
+        return
+    if mode[i] == drive:  # a turn: come to rest on the drive target first
+        dx = pos[i, 0] - tpos[i, 0]
+        dy = pos[i, 1] - tpos[i, 1]
+        tol = params[P_TOL]
+        if dx * dx + dy * dy > tol * tol or spd[i] > params[P_REST]:
+            settle[i] = True
+            return
+    mode[i] = turn
+    tang[i] = _ANGLES[heading[c]]
+
+
+@njit(cache=True)
+def step_kernel(  # noqa: D417  # pragma: no cover - compiled
+    pos, ang, spd, angspd, time, anchor,
+    cur, seg_end, dirs, mode, tpos, tang, settle, finished, finish_t, changed,
+    kind, heading, end_pos, run_end, goal_pos, last_is_move, last,
+    pending, delivered, succ_ptr, succ, robot_of, released_end,
+    late, n_late, deliver_now, completed, params,
+):  # fmt: skip
+    """One executor update after a physics step.
+
+    The world state (``pos``, ``ang``, ``spd``, ``angspd``, ``time``), the executor's state
+    arrays (see the module docstring), the ADG arrays (``kind`` ... ``last``) and the release
+    state (``pending`` ... ``released_end``, see :class:`~mapf_gym.execution.release.
+    ReleaseState`) are passed as arrays and updated in place. Besides those (see the module
+    docstring): ``late`` holds the actions whose (delayed) completion reaches the releases
+    now, ``n_late`` of them; ``deliver_now`` delivers this step's completions at once (no
+    communication latency); ``completed`` is an ``[A]`` buffer receiving this step's
+    completed actions (global indices); ``params`` the tolerances and mode codes (``P_*``).
+
+    Returns:
+        ``(completions, newly_finished, moved)``: number of actions completed, robots that
+        finished, and whether a robot is farther than the stall distance from ``anchor``.
+    """
+    n = cur.shape[0]
+    tol = params[P_TOL]
+    htol = params[P_HTOL]
+    alpha = params[P_ALPHA]
+    turn = np.int8(params[P_TURN])
+    hold = np.int8(params[P_HOLD])
+    nc = 0
+    moved = False
+    sd2 = params[P_STALL_D] * params[P_STALL_D]
+    for i in range(n):
+        changed[i] = settle[i]
+        dx = pos[i, 0] - anchor[i, 0]
+        dy = pos[i, 1] - anchor[i, 1]
+        if dx * dx + dy * dy > sd2:
+            moved = True
+        if finished[i]:
+            continue
+        if seg_end[i] >= 0:
+            c0 = cur[i]
+            c = advance_passed(
+                pos[i, 0], pos[i, 1], c0, seg_end[i], end_pos, dirs[i, 0], dirs[i, 1], tol
+            )
+            if c != c0:
+                for a in range(c0, c):
+                    completed[nc] = a
+                    nc += 1
+                cur[i] = c
+                changed[i] = True
+        elif mode[i] == turn:
+            err = abs(_wrap(tang[i] - ang[i]))
+            if alpha < math.inf:
+                err += angspd[i] * angspd[i] / (2.0 * alpha)
+            if err <= htol:
+                completed[nc] = cur[i]
+                nc += 1
+                cur[i] += 1
+                mode[i] = hold
+                changed[i] = True
+    ends = last
+    deliver_kernel(
+        late, n_late, pending, delivered, succ_ptr, succ, robot_of, released_end, ends, changed
+    )
+    if deliver_now:
+        deliver_kernel(
+            completed, nc, pending, delivered, succ_ptr, succ, robot_of, released_end, ends, changed
+        )
+    for i in range(n):
+        if changed[i] and not finished[i]:
+            replan_robot(
+                i,
+                pos,
+                spd,
+                cur,
+                seg_end,
+                dirs,
+                mode,
+                tpos,
+                tang,
+                settle,
+                finished,
+                kind,
+                heading,
+                end_pos,
+                run_end,
+                goal_pos,
+                last_is_move,
+                last,
+                released_end,
+                params,
+            )
+    return (
+        nc,
+        finish_check(
+            pos, spd, time, cur, last, goal_pos, finished, finish_t, mode, seg_end, params
+        ),
+        moved,
+    )
+
+
+@njit(cache=True)
+def finish_check(  # pragma: no cover - compiled
+    pos, spd, time, cur, last, goal_pos, finished, finish_t, mode, seg_end, params,
+):  # fmt: skip
+    """Mark robots finished once their last action is done and they rest on their goal."""
+    tol = params[P_TOL]
+    rest = params[P_REST]
+    hold = np.int8(params[P_HOLD])
+    count = 0
+    for i in range(cur.shape[0]):
+        if finished[i] or cur[i] < last[i]:
+            continue
+        dx = pos[i, 0] - goal_pos[i, 0]
+        dy = pos[i, 1] - goal_pos[i, 1]
+        if dx * dx + dy * dy <= tol * tol and spd[i] <= rest:
+            finished[i] = True
+            finish_t[i] = time
+            mode[i] = hold
+            seg_end[i] = -1
+            count += 1
+    return count
