@@ -82,10 +82,31 @@ def main() -> None:
     ap.add_argument("--robots", type=int, default=1000)
     ap.add_argument("--frames", type=int, default=3000)
     ap.add_argument("--gif-frames", type=int, default=200)
+    ap.add_argument(
+        "--jitter",
+        type=float,
+        default=0.0,
+        help="std of Gaussian position noise added to every sample, metres",
+    )
+    ap.add_argument(
+        "--trajectory",
+        type=Path,
+        default=None,
+        help="use a recorded Trajectory .npz (on the warehouse map) instead",
+    )
     args = ap.parse_args()
     grid = read_map(WAREHOUSE)
     t0 = time.perf_counter()
-    traj = random_walk(grid, args.robots, args.frames, seed=0)
+    if args.trajectory is not None:
+        traj = Trajectory.load(args.trajectory)
+        args.robots = traj.num_robots
+    else:
+        traj = random_walk(grid, args.robots, args.frames, seed=0)
+    if args.jitter > 0:
+        noise = np.random.default_rng(1).normal(0.0, args.jitter, traj.positions.shape)
+        traj = Trajectory(
+            traj.times, traj.positions + noise, traj.angles, traj.radius, traj.goals, traj.finished
+        )
     print(
         f"synthetic run: {args.robots} robots x {len(traj)} samples "
         f"({time.perf_counter() - t0:.1f} s to build)"
