@@ -157,7 +157,7 @@ def save_gif(
             finished[k],
             tables,
         )
-        img = Image.fromarray(canvas, mode="P")
+        img = Image.frombytes("P", (renderer.width, renderer.height), canvas.tobytes())
         img.putpalette(flat_palette)
         frames.append(img)
     frame_ms = 1000.0 / fps
