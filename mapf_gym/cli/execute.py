@@ -5,7 +5,9 @@
 ADG features. With ``--json`` it prints one object with the keys ``aet``, ``makespan``,
 ``status`` (``completed``, ``stalled`` or ``timeout``), ``contacts``, ``wall_contacts``,
 ``min_separation`` (m), ``sim_time``, ``wall_time`` (s), ``finish_times`` and the ADG
-features. Exit code 0 when every robot finished, 1 when the run stalled or timed out.
+features. The plan is validated first (``--no-validate`` skips that). Exit code 0 when
+every robot finished, 1 for an invalid plan or a run that stalled or timed out, 2 for bad
+input.
 """
 
 from __future__ import annotations
@@ -176,6 +178,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--plan", required=True, type=Path, help="the plan file")
     parser.add_argument("--plan-format", default=None, help="plan file format (default: detect)")
     parser.add_argument("--data-dir", type=Path, default=None, help="benchmark data folder")
+    parser.add_argument(
+        "--no-validate", action="store_true", help="execute without validating the plan first"
+    )
     add_execution_args(parser)
     add_json_flag(parser)
     parser.set_defaults(func=_execute)
@@ -184,10 +189,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def _execute(args: argparse.Namespace) -> int:
     from mapf_gym.maps.benchmarks import resolve_instance
     from mapf_gym.plan.io import read_plan
+    from mapf_gym.plan.validate import check_plan
 
     plan = read_plan(args.plan, format=args.plan_format)
     instance = resolve_instance(
         args.map, args.scen, agents=plan.num_robots, data_dir=args.data_dir, seed=args.seed
     )
+    if not args.no_validate:
+        check_plan(plan, instance)
     extra = {"map": str(args.map), "plan": str(args.plan), "robots": plan.num_robots}
     return execute_and_report(plan, instance, args, f"mapf-gym execute: {args.plan.name}", extra)

@@ -107,8 +107,9 @@ class ExecutionResult:
         Keys: ``aet``, ``makespan``, ``status``, ``contacts``, ``wall_contacts``,
         ``min_separation``, ``sim_time``, ``wall_time``, ``finish_times`` (a list, ``None``
         for robots that did not finish), ``num_robots``, ``num_finished``, ``num_actions``,
-        ``steps``, ``seed``, ``message``, ``stalled_robots``, and every ADG feature key that
-        does not clash with these. Non-finite floats become ``None``.
+        ``steps``, ``seed``, ``message``, ``stalled_robots``, and every ADG feature (a
+        feature whose name clashes with one of these, such as the plan's ``makespan`` in
+        timesteps, is prefixed with ``adg_``). Non-finite floats become ``None``.
         """
 
         def num(x: float) -> float | None:
@@ -133,8 +134,7 @@ class ExecutionResult:
             "stalled_robots": [int(r) for r in self.stalled_robots],
         }
         for key, value in self.features.items():
-            if key not in out:
-                out[key] = _plain(value)
+            out[key if key not in out else f"adg_{key}"] = _plain(value)
         return out
 
     def summary(self) -> str:

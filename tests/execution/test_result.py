@@ -53,7 +53,7 @@ def test_to_dict_has_cli_keys_and_features_without_clobbering():
         "num_type2_edges",
     ):
         assert key in d
-    assert d["num_robots"] == 3  # the result's own key wins over a feature of the same name
+    assert d["num_robots"] == 3 and d["adg_num_robots"] == 99  # a clashing feature: prefixed
     assert "AET" in _result().summary()
 
 
