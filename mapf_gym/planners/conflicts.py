@@ -115,12 +115,21 @@ def _edge_conflicts(paths: Sequence[np.ndarray]) -> list[Conflict]:
     key, agent, src = np.concatenate(keys), np.concatenate(agents), np.concatenate(frm)
     order = np.lexsort((key[:, 2], key[:, 1], key[:, 0]))
     key, agent, src = key[order], agent[order], src[order]
-    same = np.flatnonzero(np.all(key[1:] == key[:-1], axis=1) & (src[1:] != src[:-1]))
+    equal = np.all(key[1:] == key[:-1], axis=1)
     out = []
-    for j in same.tolist():
-        t, u = int(key[j, 0]), int(src[j])
-        v = int(key[j, 1] + key[j, 2] - u)
-        out.append(Conflict("edge", int(agent[j]), int(agent[j + 1]), u, v, t, t))
+    # groups of equal (time, edge) keys: every pair crossing in opposite directions conflicts
+    for j in np.flatnonzero(equal & ~np.concatenate(([False], equal[:-1]))).tolist():
+        end = j + 1
+        while end < len(key) - 1 and equal[end]:
+            end += 1
+        for x in range(j, end + 1):
+            for y in range(x + 1, end + 1):
+                if src[x] != src[y]:
+                    t, u = int(key[x, 0]), int(src[x])
+                    v = int(key[x, 1] + key[x, 2] - u)
+                    a, b = sorted((int(agent[x]), int(agent[y])))
+                    u, v = (u, v) if a == int(agent[x]) else (v, u)
+                    out.append(Conflict("edge", a, b, u, v, t, t))
     return out
 
 
@@ -205,6 +214,10 @@ class ConflictIndex:
         self.lengths[agent] = n
         self.objects[agent] = obj
 
+    def update(self, agent: int, path: object) -> None:
+        """Store robot ``agent``'s path object (a :class:`GridPath`-like with ``.cells``)."""
+        self.set(agent, path.cells, path)  # type: ignore[attr-defined]
+
     def sync(self, paths: Sequence[object]) -> None:
         """Update the rows whose path object differs from ``paths[i]`` (needs ``.cells``)."""
         for i, p in enumerate(paths):
@@ -223,27 +236,43 @@ class ConflictIndex:
         Returns:
             ``(robots, times)`` int arrays, robots ascending.
         """
-        if candidates is None:
-            candidates = np.arange(self.num_agents)
-        candidates = np.asarray(candidates, np.int64)
-        candidates = candidates[candidates != agent]
-        if len(candidates) == 0:
-            return candidates, candidates.copy()
-        big = np.iinfo(np.int64).max
-        row = self.cells[agent]
-        other = self.cells[candidates]
-        best = np.full(len(candidates), big, np.int64)
-        width = self.horizon
-        for d in range(-self.k, self.k + 1):
-            # agent at time t, other at time t + d
-            lo, hi = max(0, -d), width - max(0, d)
-            hit = other[:, lo + d : hi + d] == row[lo:hi]
-            any_hit = hit.any(axis=1)
-            t = np.argmax(hit, axis=1) + lo + min(d, 0)
-            best = np.where(any_hit, np.minimum(best, t), best)
-        moved = row[1:] != row[:-1]
-        swap = (other[:, :-1] == row[1:]) & (other[:, 1:] == row[:-1]) & moved
-        any_swap = swap.any(axis=1)
-        best = np.where(any_swap, np.minimum(best, np.argmax(swap, axis=1)), best)
-        sel = best < big
-        return candidates[sel], best[sel]
+        mask = np.ones(self.num_agents, np.bool_)
+        if candidates is not None:
+            mask[:] = False
+            mask[np.asarray(candidates, np.int64)] = True
+        mask[agent] = False
+        times = _row_conflicts(self.cells, self.lengths, int(agent), self.k, mask)
+        robots = np.flatnonzero(times >= 0)
+        return robots, times[robots]
+
+
+@nb.njit(cache=True)
+def _row_conflicts(cells, lengths, a, k, mask):
+    """Earliest conflict time of robot ``a`` with each robot (-1: none), padded rows."""
+    n, horizon = cells.shape
+    out = np.full(n, -1, np.int64)
+    for b in range(n):
+        if not mask[b]:
+            continue
+        last = max(lengths[a], lengths[b]) + k
+        if last > horizon - 1:
+            last = horizon - 1
+        best = -1
+        for t in range(last + 1):
+            if best >= 0 and t - k > best:
+                break
+            ca = cells[a, t]
+            lo = t - k if t - k > 0 else 0
+            hi = t + k if t + k < horizon - 1 else horizon - 1
+            for tb in range(lo, hi + 1):
+                if cells[b, tb] == ca:
+                    tt = tb if tb < t else t
+                    if best < 0 or tt < best:
+                        best = tt
+                    break
+            if t + 1 < horizon and cells[a, t + 1] != ca:
+                if cells[b, t] == cells[a, t + 1] and cells[b, t + 1] == ca:
+                    if best < 0 or t < best:
+                        best = t
+        out[b] = best
+    return out

@@ -25,8 +25,8 @@ entries rather than building a table per low-level call.
 
 from __future__ import annotations
 
-from collections import Counter
 from dataclasses import dataclass
+from typing import Any
 
 import numba as nb
 import numpy as np
@@ -125,7 +125,7 @@ class _Layer:
         self.occ = np.zeros((horizon, num_cells), dtype=np.int16)
         self.edge = np.zeros((horizon, num_cells, 4), dtype=np.int16)
         self.park_from = np.full(num_cells, NEVER, dtype=np.int64)
-        self.parks: dict[int, Counter] = {}
+        self.parks: dict[int, dict[int, int]] = {}  # cell -> park time -> count
         self.used = 0  # one past the latest time with a nonzero occ/edge entry ever
 
     def grow(self, horizon: int) -> None:
@@ -140,21 +140,26 @@ class _Layer:
         self.occ, self.edge = occ, edge
 
     def park(self, cell: int, t: int, sign: int) -> None:
-        counter = self.parks.setdefault(cell, Counter())
-        counter[t] += sign
-        if counter[t] < 0:
+        times = self.parks.get(cell)
+        if times is None:
+            times = self.parks[cell] = {}
+        count = times.get(t, 0) + sign
+        if count < 0:
             raise ValueError(f"released a park at cell {cell} time {t} that was never added")
-        if counter[t] == 0:
-            del counter[t]
-        if counter:
-            self.park_from[cell] = min(counter)
+        if count:
+            times[t] = count
+        else:
+            del times[t]
+        if times:
+            self.park_from[cell] = min(times)
         else:
             del self.parks[cell]
             self.park_from[cell] = NEVER
 
     def static_time(self) -> int:
-        finite = [min(c) for c in self.parks.values() if c]
-        return max([self.used, *[t + 1 for t in finite]])
+        # every park starts before ``used`` (parks are at a path's end, occ entries extend
+        # k + 1 steps beyond), so nothing changes from ``used`` on
+        return self.used
 
 
 class ConstraintTable:
@@ -189,13 +194,16 @@ class ConstraintTable:
 
     # ----------------------------------------------------------------- paths
     def _path(self, layer: _Layer, path: GridPath, sign: int, park: bool) -> None:
-        cells = np.asarray(path.cells, dtype=np.int64)
-        n = len(cells)
-        layer.grow(n + self.k + 1)
+        cells = path.cells
+        need = len(cells) + self.k + 1
+        if need > layer.occ.shape[0]:
+            layer.grow(need)
         _apply_path(layer.occ, layer.edge, cells, self.width, self.k, sign, not park)
-        layer.used = max(layer.used, n + self.k + 1)
+        if need > layer.used:
+            layer.used = need
         if park:
-            layer.park(int(cells[-1]), max(n - 1 - self.k, 0), sign)
+            t = len(cells) - 1 - self.k
+            layer.park(int(cells[-1]), t if t > 0 else 0, sign)
 
     def reserve(self, path: GridPath, park: bool = True) -> None:
         """Block a robot's path for the searched robot (k-inflated; parked at its end)."""
@@ -270,3 +278,68 @@ class ConstraintTable:
         if self.num_soft:
             t = max(t, self.soft.static_time())
         return t
+
+
+class ReservationSet:
+    """Keeps a table's reserved paths equal to a target set with as few changes as possible.
+
+    Works with any table offering ``reserve(path)`` / ``release(path)`` (grid or
+    continuous; with ``soft=True``: ``soft_reserve`` / ``soft_release``), so high levels that
+    plan each robot against a changing set of others (PBS, LNS) pay only for the difference
+    between consecutive sets. Use either :meth:`sync` or :meth:`sync_masked` on one object.
+
+    >>> g = GridMap.from_ascii('...')
+    >>> rs = ReservationSet(ConstraintTable(g))
+    >>> p = GridPath(np.array([0]), np.array([0]))
+    >>> rs.sync({3: p}); rs.table.blocked(0, 7)
+    True
+    >>> rs.sync({}); rs.table.blocked(0, 7)
+    False
+    """
+
+    def __init__(self, table: Any, soft: bool = False):
+        self.table = table
+        self.soft = soft
+        self._reserve = table.soft_reserve if soft else table.reserve
+        self._release = table.soft_release if soft else table.release
+        self.reserved: dict[int, object] = {}
+        self._have = np.zeros(0, np.bool_)
+        self._ids = np.zeros(0, np.int64)
+
+    def sync(self, target: dict[int, object]) -> None:
+        """Make the reserved paths exactly ``target`` (robot -> path object)."""
+        reserved = self.reserved
+        for agent in [a for a, p in reserved.items() if target.get(a) is not p]:
+            self._release(reserved.pop(agent))
+        for agent, path in target.items():
+            if agent not in reserved:
+                self._reserve(path)
+                reserved[agent] = path
+        self._have = np.zeros(0, np.bool_)  # sync_masked rebuilds its arrays from reserved
+
+    def sync_masked(self, paths: list, want: np.ndarray, ids: np.ndarray | None = None) -> None:
+        """Vectorised :meth:`sync`: reserve ``paths[i]`` exactly for the ``i`` with ``want[i]``.
+
+        Args:
+            paths: every robot's current path object.
+            want: bool ``[robots]``.
+            ids: ``id()`` of each path (pass it when syncing several sets on one list).
+        """
+        n = len(paths)
+        if ids is None:
+            ids = np.fromiter(map(id, paths), np.int64, n)
+        if len(self._have) != n:
+            self._have = np.zeros(n, np.bool_)
+            self._ids = np.zeros(n, np.int64)
+            for a in self.reserved:
+                self._have[a] = True
+                self._ids[a] = id(self.reserved[a])
+        changed = ids != self._ids
+        have = self._have
+        for a in np.flatnonzero(have & (~want | changed)).tolist():
+            self._release(self.reserved.pop(a))
+        for a in np.flatnonzero(want & (~have | changed)).tolist():
+            self._reserve(paths[a])
+            self.reserved[a] = paths[a]
+        self._have = want.copy()
+        self._ids = np.where(want, ids, 0)

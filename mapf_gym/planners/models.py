@@ -56,6 +56,17 @@ class MAPFModel(ABC):
     def to_robot_path(self, path: Any, instance: Instance, agent: int) -> RobotPath:
         """Convert one solver path into a :class:`RobotPath`."""
 
+    def conflict_index(self, instance: Instance) -> Any:
+        """An index of current paths answering "whom does robot i conflict with".
+
+        The object offers ``update(agent, path)``, ``sync(paths)`` (update every row whose
+        path object changed) and ``conflicting(agent, candidates=None) -> (robots, times)``
+        (int arrays: conflicting robots and each pair's earliest conflict time). The default
+        checks pairs with :meth:`find_conflicts` (whose conflicts must have ``a``, ``b`` and
+        ``time``); grid models return a vectorised :class:`ConflictIndex`.
+        """
+        return PairwiseConflictIndex(self, instance.num_robots)
+
     def conflicting_agents(
         self, paths: Sequence[Any], agent: int, candidates: Sequence[int] | None = None
     ) -> np.ndarray:
@@ -79,6 +90,37 @@ class MAPFModel(ABC):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(k={self.k})"
+
+
+class PairwiseConflictIndex:
+    """Generic conflict index over any model's paths (pairwise :meth:`find_conflicts`)."""
+
+    def __init__(self, model: MAPFModel, num_agents: int):
+        self.model = model
+        self.paths: list[Any] = [None] * num_agents
+
+    def update(self, agent: int, path: Any) -> None:
+        """Store robot ``agent``'s path."""
+        self.paths[agent] = path
+
+    def sync(self, paths: Sequence[Any]) -> None:
+        """Store every path."""
+        self.paths = list(paths)
+
+    def conflicting(
+        self, agent: int, candidates: Sequence[int] | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Robots whose paths conflict with ``agent``'s and each earliest conflict time."""
+        others = range(len(self.paths)) if candidates is None else candidates
+        robots, times = [], []
+        for j in sorted(int(j) for j in others):
+            if j == agent or self.paths[j] is None:
+                continue
+            found = self.model.find_conflicts([self.paths[agent], self.paths[j]], True)
+            if found:
+                robots.append(j)
+                times.append(found[0].time)
+        return np.asarray(robots, dtype=np.int64), np.asarray(times)
 
 
 class GridModel(MAPFModel):
