@@ -22,12 +22,11 @@ Constraints are negative and on cells: ``vertex[t]`` are cells the robot may not
 
 from __future__ import annotations
 
-from collections.abc import Collection, Mapping
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
-
-_KEY = np.int64(1) << np.int64(31)
 
 
 @dataclass(frozen=True)
@@ -38,11 +37,16 @@ class MDD:
         levels: per timestep ``0..C``, the sorted state ids on some cost-``C`` path.
         cells: per timestep, the sorted distinct cells of those states.
         goal_cell: flat index of the robot's goal cell.
+        flat: every level's states concatenated (int64), level ``t`` at
+            ``flat[offsets[t]:offsets[t + 1]]``.
+        offsets: int64 ``[C + 2]`` level offsets into ``flat``.
     """
 
     levels: tuple[np.ndarray, ...]
     cells: tuple[np.ndarray, ...]
     goal_cell: int
+    flat: np.ndarray
+    offsets: np.ndarray
 
     @property
     def cost(self) -> int:
@@ -70,29 +74,104 @@ class MDD:
         return self.cells[t]
 
 
-def _edge_keys(pairs: Collection[tuple[int, int]]) -> np.ndarray:
-    if not pairs:
-        return np.zeros(0, dtype=np.int64)
-    arr = np.asarray(list(pairs), dtype=np.int64).reshape(-1, 2)
-    return arr[:, 0] * _KEY + arr[:, 1]
+@nb.njit(cache=True)
+def _edge_banned(et, eu, ev, t, u, v):
+    for i in range(len(et)):
+        if et[i] == t and eu[i] == u and ev[i] == v:
+            return True
+    return False
 
 
-def _allowed(
-    t: int,
-    cells: np.ndarray,
-    vertex: Mapping[int, Collection[int]],
-    forbid_from: Mapping[int, int],
-) -> np.ndarray:
-    """Mask of the cells allowed at time ``t``."""
-    ok = np.ones(len(cells), dtype=bool)
-    bad = vertex.get(t)
-    if bad:
-        ok &= ~np.isin(cells, np.fromiter(bad, dtype=np.int64))
-    if forbid_from:
-        banned = [c for c, t0 in forbid_from.items() if t >= t0]
-        if banned:
-            ok &= ~np.isin(cells, np.asarray(banned, dtype=np.int64))
-    return ok
+@nb.njit(cache=True)
+def _mdd_kernel(succ, cell_of, h, start, cost, vt, vc, et, eu, ev):
+    """Forward sweep pruned by ``h``, then backward sweep; returns (flat, offsets) or empty."""
+    n_states = succ.shape[0]
+    nb_ = succ.shape[1]
+    # vertex constraints bucketed per time: count, then fill
+    vcount = np.zeros(cost + 2, np.int64)
+    for i in range(len(vt)):
+        if vt[i] <= cost:
+            vcount[vt[i] + 1] += 1
+    voff = np.cumsum(vcount)
+    vcells = np.empty(voff[-1], np.int64)
+    fill = voff[:-1].copy()
+    for i in range(len(vt)):
+        if vt[i] <= cost:
+            vcells[fill[vt[i]]] = vc[i]
+            fill[vt[i]] += 1
+    stamp = np.full(n_states, -1, np.int64)
+    cap = 64
+    flat = np.empty(cap, np.int64)
+    offsets = np.zeros(cost + 2, np.int64)
+    for j in range(voff[0], voff[1]):
+        if vcells[j] == cell_of[start]:
+            return flat[:0], offsets[:0]
+    flat[0] = start
+    offsets[1] = 1
+    n = 1
+    for t in range(1, cost + 1):
+        lo, hi = offsets[t - 1], offsets[t]
+        for i in range(lo, hi):
+            s = flat[i]
+            for b in range(nb_):
+                s2 = succ[s, b]
+                if s2 < 0 or stamp[s2] == t or h[s2] > cost - t:
+                    continue
+                c2 = cell_of[s2]
+                bad = False
+                for j in range(voff[t], voff[t + 1]):
+                    if vcells[j] == c2:
+                        bad = True
+                        break
+                if bad or (len(et) > 0 and _edge_banned(et, eu, ev, t - 1, cell_of[s], c2)):
+                    continue
+                stamp[s2] = t
+                if n == cap:
+                    cap *= 2
+                    bigger = np.empty(cap, np.int64)
+                    bigger[:n] = flat[:n]
+                    flat = bigger
+                flat[n] = s2
+                n += 1
+        offsets[t + 1] = n
+        if n == offsets[t]:
+            return flat[:0], offsets[:0]
+    # backward sweep: keep states with a kept successor; compact level by level
+    keep = np.zeros(n, np.bool_)
+    mark = np.full(n_states, -1, np.int64)
+    for i in range(offsets[cost], offsets[cost + 1]):
+        keep[i] = h[flat[i]] == 0
+        if keep[i]:
+            mark[flat[i]] = cost
+    for t in range(cost - 1, -1, -1):
+        any_kept = False
+        for i in range(offsets[t], offsets[t + 1]):
+            s = flat[i]
+            for b in range(nb_):
+                s2 = succ[s, b]
+                if s2 >= 0 and mark[s2] == t + 1:
+                    if len(et) > 0 and _edge_banned(et, eu, ev, t, cell_of[s], cell_of[s2]):
+                        continue
+                    keep[i] = True
+                    break
+        for i in range(offsets[t], offsets[t + 1]):
+            if keep[i]:
+                mark[flat[i]] = t
+                any_kept = True
+        if not any_kept:
+            return flat[:0], offsets[:0]
+    out = np.empty(n, np.int64)
+    new_off = np.zeros(cost + 2, np.int64)
+    m = 0
+    for t in range(cost + 1):
+        lo = m
+        for i in range(offsets[t], offsets[t + 1]):
+            if keep[i]:
+                out[m] = flat[i]
+                m += 1
+        out[lo:m] = np.sort(out[lo:m])
+        new_off[t + 1] = m
+    return out[:m], new_off
 
 
 def goal_blocked_after(
@@ -144,50 +223,54 @@ def build_mdd(
         >>> [lvl.tolist() for lvl in mdd.levels]
         [[0], [0], [1]]
     """
-    vertex = vertex or {}
+    vertex = dict(vertex or {})
     edge = edge or {}
     forbid_from = forbid_from or {}
     if cost < 0 or h[start] > cost or goal_blocked_after(goal_cell, cost, vertex, forbid_from):
         return None
-    if not _allowed(0, cell_of[[start]], vertex, forbid_from)[0]:
+    for cell, t0 in forbid_from.items():
+        for t in range(t0, cost + 1):
+            vertex[t] = set(vertex.get(t, ())) | {cell}
+    vt = [t for t, cs in vertex.items() for _ in cs]
+    vc = [c for cs in vertex.values() for c in cs]
+    ed = [(t, u, v) for t, es in edge.items() for u, v in es]
+    return mdd_from_arrays(succ, cell_of, h, start, cost, goal_cell, vt, vc, ed)
+
+
+def mdd_from_arrays(
+    succ: np.ndarray,
+    cell_of: np.ndarray,
+    h: np.ndarray,
+    start: int,
+    cost: int,
+    goal_cell: int,
+    vertex_times: Sequence[int],
+    vertex_cells: Sequence[int],
+    edges: Sequence[tuple[int, int, int]],
+) -> MDD | None:
+    """:func:`build_mdd` with constraints as flat lists (what the CBS search passes).
+
+    Vertex constraint ``i`` forbids ``vertex_cells[i]`` at ``vertex_times[i]``; ``edges`` are
+    ``(t, u, v)`` forbidden moves. The goal rule is the caller's to check.
+    """
+    e = np.asarray(edges, dtype=np.int64).reshape(-1, 3)
+    flat, off = _mdd_kernel(
+        succ, cell_of, h, int(start), int(cost),
+        np.asarray(vertex_times, dtype=np.int64), np.asarray(vertex_cells, dtype=np.int64),
+        e[:, 0].copy(), e[:, 1].copy(), e[:, 2].copy(),
+    )  # fmt: skip
+    if len(off) == 0:
         return None
-    levels = [np.array([start], dtype=np.int64)]
-    for t in range(1, cost + 1):
-        prev = levels[-1]
-        nxt = succ[prev]
-        par = np.repeat(prev, nxt.shape[1])
-        nxt = nxt.ravel()
-        keep = nxt >= 0
-        par, nxt = par[keep], nxt[keep]
-        keep = h[nxt] <= cost - t
-        par, nxt = par[keep], nxt[keep]
-        keep = _allowed(t, cell_of[nxt], vertex, forbid_from)
-        bad_edges = edge.get(t - 1)
-        if bad_edges:
-            keys = cell_of[par] * _KEY + cell_of[nxt]
-            keep &= ~np.isin(keys, _edge_keys(bad_edges))
-        lvl = np.unique(nxt[keep])
-        if len(lvl) == 0:
-            return None
-        levels.append(lvl)
-    levels[-1] = levels[-1][cell_of[levels[-1]] == goal_cell]
-    if len(levels[-1]) == 0:
-        return None
-    for t in range(cost - 1, -1, -1):
-        cur = levels[t]
-        nxt = succ[cur]
-        valid = np.isin(nxt, levels[t + 1]) & (nxt >= 0)
-        bad_edges = edge.get(t)
-        if bad_edges:
-            keys = (
-                cell_of[np.repeat(cur, nxt.shape[1])] * _KEY + cell_of[np.maximum(nxt, 0)].ravel()
-            )
-            valid &= ~np.isin(keys, _edge_keys(bad_edges)).reshape(nxt.shape)
-        levels[t] = cur[valid.any(axis=1)]
-        if len(levels[t]) == 0:
-            return None
-    cells = tuple(np.unique(cell_of[lvl]) for lvl in levels)
-    return MDD(tuple(levels), cells, int(goal_cell))
+    levels = tuple(flat[off[t] : off[t + 1]] for t in range(cost + 1))
+    cflat = cell_of[flat]
+    cells = tuple(_dedup_sorted(cflat[off[t] : off[t + 1]]) for t in range(cost + 1))
+    return MDD(levels, cells, int(goal_cell), flat, off)
+
+
+def _dedup_sorted(a: np.ndarray) -> np.ndarray:
+    if len(a) <= 1:
+        return a
+    return a[np.concatenate(([True], a[1:] != a[:-1]))]
 
 
 def is_cardinal_vertex(mdd: MDD, cell: int, times: range | int) -> bool:
@@ -218,55 +301,83 @@ def dependent(mdd_a: MDD, mdd_b: MDD, succ: np.ndarray, cell_of: np.ndarray) -> 
 
     Searches the joint MDD level by level (the robot that arrives first waits at its goal).
     Dependent robots need a combined cost above the sum of their current costs (the DG
-    heuristic of Felner et al. 2018, for ``k = 0``).
+    heuristic of Felner et al. 2018, for ``k = 0``). MDD edges are taken as every successor
+    pair between consecutive levels (edge constraints are not re-checked), which can only make
+    robots look independent: the heuristic stays admissible.
     """
-    horizon = max(mdd_a.cost, mdd_b.cost)
-    goal_a = mdd_a.levels[-1]
-    goal_b = mdd_b.levels[-1]
+    return bool(
+        _dependent_kernel(mdd_a.flat, mdd_a.offsets, mdd_b.flat, mdd_b.offsets, succ, cell_of)
+    )
 
-    def level(m: MDD, t: int, goal: np.ndarray) -> np.ndarray:
-        return m.levels[t] if t <= m.cost else goal
 
-    ca, cb = cell_of[mdd_a.levels[0]], cell_of[mdd_b.levels[0]]
-    pa, pb = mdd_a.levels[0], mdd_b.levels[0]
-    if ca[0] == cb[0]:
+@nb.njit(cache=True)
+def _dependent_kernel(fa, oa, fb, ob, succ, cell_of):
+    n_states = succ.shape[0]
+    ca = len(oa) - 2
+    cb = len(ob) - 2
+    horizon = max(ca, cb)
+    pa = fa[:1].copy()
+    pb = fb[:1].copy()
+    if cell_of[pa[0]] == cell_of[pb[0]]:
         return True
+    mark_a = np.full(n_states, -1, np.int64)
+    mark_b = np.full(n_states, -1, np.int64)
+    kids_a = np.empty(succ.shape[1], np.int64)
+    kids_b = np.empty(succ.shape[1], np.int64)
+    cap = 256
+    codes = np.empty(cap, np.int64)
     for t in range(1, horizon + 1):
-        la, lb = level(mdd_a, t, goal_a), level(mdd_b, t, goal_b)
-        na = _children(pa, la, succ, t > mdd_a.cost)
-        nb = _children(pb, lb, succ, t > mdd_b.cost)
-        ia, ja = na
-        ib, jb = nb
-        cnt_b = np.bincount(ib, minlength=len(pa))
-        start_b = np.concatenate([[0], np.cumsum(cnt_b)[:-1]])
-        rep = cnt_b[ia]
-        total = int(rep.sum())
-        if total == 0:
+        if t <= ca:
+            for i in range(oa[t], oa[t + 1]):
+                mark_a[fa[i]] = t
+        if t <= cb:
+            for i in range(ob[t], ob[t + 1]):
+                mark_b[fb[i]] = t
+        n = 0
+        for p in range(len(pa)):
+            sa = pa[p]
+            sb = pb[p]
+            na = 0
+            if t > ca:
+                kids_a[0] = sa
+                na = 1
+            else:
+                for j in range(succ.shape[1]):
+                    x = succ[sa, j]
+                    if x >= 0 and mark_a[x] == t:
+                        kids_a[na] = x
+                        na += 1
+            nbk = 0
+            if t > cb:
+                kids_b[0] = sb
+                nbk = 1
+            else:
+                for j in range(succ.shape[1]):
+                    x = succ[sb, j]
+                    if x >= 0 and mark_b[x] == t:
+                        kids_b[nbk] = x
+                        nbk += 1
+            for i in range(na):
+                a2 = kids_a[i]
+                for j in range(nbk):
+                    b2 = kids_b[j]
+                    if cell_of[a2] == cell_of[b2]:
+                        continue
+                    if cell_of[a2] == cell_of[sb] and cell_of[b2] == cell_of[sa]:
+                        continue
+                    if n == cap:
+                        cap *= 2
+                        bigger = np.empty(cap, np.int64)
+                        bigger[:n] = codes[:n]
+                        codes = bigger
+                    codes[n] = a2 * n_states + b2
+                    n += 1
+        if n == 0:
             return True
-        ga = np.repeat(ja, rep)
-        par = np.repeat(ia, rep)
-        within = np.arange(total) - np.repeat(np.cumsum(rep) - rep, rep)
-        gb = jb[np.repeat(start_b[ia], rep) + within]
-        cga, cgb = cell_of[ga], cell_of[gb]
-        ok = (cga != cgb) & ~((cga == cell_of[pb[par]]) & (cgb == cell_of[pa[par]]))
-        if not ok.any():
-            return True
-        joint = np.unique(np.stack([ga[ok], gb[ok]], axis=1), axis=0)
-        pa, pb = joint[:, 0], joint[:, 1]
+        u = np.unique(codes[:n])
+        pa = u // n_states
+        pb = u % n_states
     return False
-
-
-def _children(
-    parents: np.ndarray, level: np.ndarray, succ: np.ndarray, at_goal: bool
-) -> tuple[np.ndarray, np.ndarray]:
-    """``(parent index, child state)`` pairs, sorted by parent index, into ``level``."""
-    if at_goal:  # past its cost the robot waits at its goal state
-        return np.arange(len(parents)), parents.copy()
-    nxt = succ[parents]
-    idx = np.repeat(np.arange(len(parents)), nxt.shape[1])
-    nxt = nxt.ravel()
-    ok = (nxt >= 0) & np.isin(nxt, level)
-    return idx[ok], nxt[ok]
 
 
 def state_graph(nbr: np.ndarray, rotation: bool = False) -> tuple[np.ndarray, np.ndarray]:

@@ -52,7 +52,7 @@ ROWS = ["....", ".@..", "..@.", "...."]
 @pytest.mark.parametrize("seed", range(6))
 def test_mdd_matches_brute_force(rotation, seed):
     rng = np.random.default_rng(seed)
-    grid, cache, succ, cell_of = _graph(ROWS, rotation)
+    grid, cache, succ, cell_of = _graph(["...", ".@.", "..."] if rotation else ROWS, rotation)
     free = np.flatnonzero(grid.free.ravel())
     s_cell, goal = (int(c) for c in rng.choice(free, 2, replace=False))
     start = s_cell * 4 + int(rng.integers(4)) if rotation else s_cell

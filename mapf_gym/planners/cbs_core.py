@@ -1,0 +1,372 @@
+"""The CBS high-level search over a subset of robots (used by :mod:`~mapf_gym.planners.cbs`).
+
+Conflict-Based Search (Sharon et al. 2015) with the ICBS improvements (Boyarski et al. 2015)
+and an admissible heuristic (Felner et al. 2018; Li et al. 2019):
+
+* **constraints** are negative: a cell forbidden over a time range ``[t0, t1]`` (``k``-robust
+  vertex conflicts use ranges of ``k + 1`` timesteps, Chen et al. 2021; ``t0 = t1`` for
+  ``k = 0``) or a move forbidden at a timestep; the shared low level
+  (:class:`~mapf_gym.planners.search.GridSolver`) replans one robot under them, breaking ties
+  by fewest conflicts with the other robots (a conflict-avoidance table);
+* **conflict prioritisation**: conflicts are classified with MDDs (cardinal > semi-cardinal >
+  non-cardinal, then earliest);
+* **bypass**: when a child of a non-cardinal split keeps the cost and has fewer conflicts, its
+  path replaces the parent's and no children are added;
+* **heuristic**: a vertex cover of the cardinal conflict graph (CG), of the dependency graph
+  (DG, joint MDDs) or of the weighted dependency graph (WDG, pairs solved by a two-robot CBS),
+  computed lazily when a node is first selected (then the node is re-queued).
+
+Robots are local indices ``0..m-1`` of ``agents`` (global robot ids for the solver).
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mapf_gym.planners.cbs_heuristics import weighted_vertex_cover
+from mapf_gym.planners.conflicts import Conflict, ConflictIndex, find_conflicts
+from mapf_gym.planners.constraints import GridPath
+from mapf_gym.planners.mdd import (
+    MDD,
+    build_mdd,
+    dependent,
+    is_cardinal_edge,
+    is_cardinal_vertex,
+    state_graph,
+)
+from mapf_gym.planners.search import FOUND, INFEASIBLE, GridSolver
+
+#: Constraint kinds: ``(VERTEX, cell, t0, t1)`` and ``(EDGE, u, v, t)``.
+VERTEX, EDGE = 0, 1
+Constraint = tuple[int, int, int, int]
+#: Conflict types.
+NON_CARDINAL, SEMI_CARDINAL, CARDINAL = 0, 1, 2
+
+
+class LowLevel:
+    """The shared low level plus what CBS keeps around it (constraint table, CAT, MDDs).
+
+    Args:
+        solver: the grid solver of the instance (standard or rotation model).
+        k: robustness (timesteps).
+        use_cat: break low-level ties by conflicts with the other robots' current paths.
+    """
+
+    def __init__(self, solver: GridSolver, k: int, use_cat: bool = True):
+        self.solver = solver
+        self.k = int(k)
+        self.table = solver.new_table()
+        self.use_cat = use_cat
+        self.succ, self.cell_of = state_graph(solver.nbr, solver.headings == 4)
+        self._soft: dict[int, GridPath] = {}  # global robot -> path in the soft table
+        self.mdds_built = 0
+
+    def _apply(self, cons: Sequence[Constraint], sign: int) -> None:
+        t = self.table
+        for kind, a, b, c in cons:
+            if kind == VERTEX:
+                t.add_vertex(a, b, c, sign=sign)
+            else:
+                t.add_edge(a, b, c, sign=sign)
+
+    def sync_soft(self, paths: dict[int, GridPath], skip: int) -> None:
+        """Make the soft table hold ``paths`` (global robot -> path) except robot ``skip``."""
+        if not self.use_cat:
+            return
+        for agent in list(self._soft):
+            cur = self._soft[agent]
+            if agent == skip or paths.get(agent) is not cur:
+                self.table.soft_release(cur)
+                del self._soft[agent]
+        for agent, p in paths.items():
+            if agent != skip and agent not in self._soft:
+                self.table.soft_reserve(p)
+                self._soft[agent] = p
+
+    def clear_soft(self) -> None:
+        """Empty the soft table."""
+        self.sync_soft({}, -1)
+
+    def plan(
+        self, agent: int, cons: Sequence[Constraint], deadline: float | None
+    ) -> tuple[GridPath | None, str]:
+        """Optimal path of global robot ``agent`` under ``cons`` (and the current soft table)."""
+        self._apply(cons, 1)
+        try:
+            out = self.solver.plan(agent, self.table, deadline=deadline)
+        finally:
+            self._apply(cons, -1)
+        return out.path, out.status
+
+    def mdd(self, agent: int, cons: Sequence[Constraint], cost: int) -> MDD | None:
+        """MDD of global robot ``agent`` for ``cost`` timesteps under ``cons``."""
+        vertex: dict[int, set[int]] = {}
+        edge: dict[int, set[tuple[int, int]]] = {}
+        for kind, a, b, c in cons:
+            if kind == VERTEX:
+                for t in range(b, c + 1):
+                    vertex.setdefault(t, set()).add(a)
+            else:
+                edge.setdefault(c, set()).add((a, b))
+        goal = self.solver.goal_cell(agent)
+        h = self.solver.distances.get(goal)
+        self.mdds_built += 1
+        return build_mdd(
+            self.succ, self.cell_of, h, self.solver.start_state(agent), cost, goal, vertex, edge
+        )
+
+
+@dataclass(eq=False)
+class Node:
+    """A CBS constraint-tree node (robots are local indices)."""
+
+    paths: list[GridPath]
+    cons: list[tuple[Constraint, ...]]
+    g: int
+    f: int
+    conflicts: list[Conflict]
+    depth: int = 0
+    h: int = 0
+    h_done: bool = False
+    mdds: dict[int, MDD | None] = field(default_factory=dict)
+    types: dict[Conflict, int] = field(default_factory=dict)
+
+
+def split(conflict: Conflict, k: int) -> list[tuple[int, Constraint]]:
+    """The two ``(robot, constraint)`` branches that resolve ``conflict``.
+
+    Vertex and target conflicts forbid the cell to each robot over ``[t, t + k]`` with ``t``
+    the earlier of the two times (both times lie in it, so each branch removes the conflict
+    and every solution obeys one of them); edge conflicts forbid each robot its move.
+    """
+    c = conflict
+    if c.kind == "edge":
+        return [(c.a, (EDGE, c.cell, c.cell2, c.t_a)), (c.b, (EDGE, c.cell2, c.cell, c.t_b))]
+    t0 = min(c.t_a, c.t_b)
+    return [(c.a, (VERTEX, c.cell, t0, t0 + k)), (c.b, (VERTEX, c.cell, t0, t0 + k))]
+
+
+class CBSSearch:
+    """One CBS run on robots ``agents`` (global ids) from given root paths.
+
+    Args:
+        low: the low level.
+        agents: global robot ids; the search indexes them locally.
+        heuristic: ``"none"``, ``"cg"``, ``"dg"`` or ``"wdg"``.
+        bypass: adopt cost-keeping children with fewer conflicts.
+        prioritize: choose cardinal conflicts first (MDDs); otherwise the earliest conflict.
+        pair_weight: for ``"wdg"``: ``(node, a, b) -> w_ab`` (a two-robot CBS).
+    """
+
+    def __init__(
+        self,
+        low: LowLevel,
+        agents: Sequence[int],
+        heuristic: str = "cg",
+        bypass: bool = True,
+        prioritize: bool = True,
+        pair_weight: Callable[[Node, int, int], int] | None = None,
+    ):
+        self.low = low
+        self.agents = [int(a) for a in agents]
+        self.heuristic = heuristic
+        self.bypass = bypass
+        self.prioritize = prioritize or heuristic != "none"
+        self.pair_weight = pair_weight
+        goals = np.array([low.solver.goal_cell(a) for a in self.agents], dtype=np.int64)
+        self.index = ConflictIndex(len(self.agents), low.k, goals)
+        self.open: list[tuple[int, int, int, Node]] = []
+        self.ids = itertools.count()
+        self.generated = 0
+        self.expanded = 0
+        self.bypasses = 0
+        self._dep: dict[tuple[int, int, int, int], bool] = {}
+
+    # ---------------------------------------------------------------- nodes
+    def root(self, paths: Sequence[GridPath], cons: Sequence[tuple] | None = None) -> Node:
+        """The root node from per-robot paths (optimal under ``cons``, default none)."""
+        cons = [tuple(c) for c in cons] if cons is not None else [()] * len(self.agents)
+        paths = list(paths)
+        conflicts = find_conflicts([p.cells for p in paths], self.low.k)
+        g = int(sum(p.arrival for p in paths))
+        node = Node(paths, cons, g, g, conflicts)
+        self.push(node)
+        return node
+
+    def push(self, node: Node) -> None:
+        """Queue a node by ``(f, conflicts, age)``."""
+        self.generated += 1
+        heapq.heappush(self.open, (node.f, len(node.conflicts), next(self.ids), node))
+
+    def lower_bound(self) -> int:
+        """Least ``f`` in the open list (a lower bound on the optimal sum of costs)."""
+        return self.open[0][0] if self.open else -1
+
+    def _global_paths(self, node: Node) -> dict[int, GridPath]:
+        return {self.agents[i]: p for i, p in enumerate(node.paths)}
+
+    def child(
+        self, node: Node, agent: int, con: Constraint, deadline: float | None
+    ) -> tuple[Node | None, str]:
+        """Replan local robot ``agent`` with ``con`` added; ``(child or None, status)``."""
+        cons = node.cons[agent] + (con,)
+        self.low.sync_soft(self._global_paths(node), self.agents[agent])
+        path, status = self.low.plan(self.agents[agent], cons, deadline)
+        if path is None:
+            return None, status
+        paths = list(node.paths)
+        paths[agent] = path
+        all_cons = list(node.cons)
+        all_cons[agent] = cons
+        g = node.g - node.paths[agent].arrival + path.arrival
+        conflicts = [c for c in node.conflicts if agent not in (c.a, c.b)]
+        conflicts.extend(self._conflicts_of(paths, agent))
+        conflicts.sort(key=lambda c: (c.time, c.a, c.b))
+        kid = Node(paths, all_cons, g, max(node.f, g), conflicts, node.depth + 1)
+        kid.mdds = {a: m for a, m in node.mdds.items() if a != agent}
+        kid.types = {c: t for c, t in node.types.items() if agent not in (c.a, c.b)}
+        return kid, status
+
+    def _conflicts_of(self, paths: list[GridPath], agent: int) -> list[Conflict]:
+        self.index.sync(paths)
+        others, _ = self.index.conflicting(agent)
+        out = []
+        for j in others.tolist():
+            for c in find_conflicts([paths[agent].cells, paths[j].cells], self.low.k):
+                a, b = (agent, j) if c.a == 0 else (j, agent)
+                out.append(Conflict(c.kind, a, b, c.cell, c.cell2, c.t_a, c.t_b))
+        return out
+
+    # --------------------------------------------------------- classification
+    def mdd(self, node: Node, agent: int) -> MDD | None:
+        """The node's MDD of local robot ``agent`` (cached in the node)."""
+        if agent not in node.mdds:
+            p = node.paths[agent]
+            node.mdds[agent] = self.low.mdd(self.agents[agent], node.cons[agent], p.arrival)
+        return node.mdds[agent]
+
+    def classify(self, node: Node, c: Conflict) -> int:
+        """Cardinality of a conflict (:data:`CARDINAL`, ...), cached in the node."""
+        t = node.types.get(c)
+        if t is None:
+            ma, mb = self.mdd(node, c.a), self.mdd(node, c.b)
+            if c.kind == "edge":
+                ca = ma is not None and is_cardinal_edge(ma, c.cell, c.cell2, c.t_a)
+                cb = mb is not None and is_cardinal_edge(mb, c.cell2, c.cell, c.t_b)
+            else:
+                t0 = min(c.t_a, c.t_b)
+                span = range(t0, t0 + self.low.k + 1)
+                ca = ma is not None and is_cardinal_vertex(ma, c.cell, span)
+                cb = mb is not None and is_cardinal_vertex(mb, c.cell, span)
+            t = int(ca) + int(cb)
+            node.types[c] = t
+        return t
+
+    def choose(self, node: Node) -> Conflict:
+        """The conflict to split on: highest cardinality, then earliest."""
+        if not self.prioritize:
+            return node.conflicts[0]
+        return max(node.conflicts, key=lambda c: (self.classify(node, c), -c.time))
+
+    def compute_h(self, node: Node) -> int:
+        """The node's admissible heuristic (timesteps of extra sum of costs)."""
+        if self.heuristic == "none" or not node.conflicts:
+            return 0
+        pairs: dict[tuple[int, int], int] = {}
+        for c in node.conflicts:
+            key = (min(c.a, c.b), max(c.a, c.b))
+            pairs[key] = max(pairs.get(key, 0), self.classify(node, c))
+        edges: dict[tuple[int, int], int] = {}
+        for (a, b), best in pairs.items():
+            w = 1 if best == CARDINAL else 0
+            if self.heuristic in ("dg", "wdg") and self.low.k == 0 and not w:
+                w = int(self._dependent(node, a, b))
+            if self.heuristic == "wdg" and w and self.pair_weight is not None:
+                w = max(w, self.pair_weight(node, a, b))
+            if w:
+                edges[(a, b)] = w
+        return weighted_vertex_cover(edges)
+
+    def _dependent(self, node: Node, a: int, b: int) -> bool:
+        ma, mb = self.mdd(node, a), self.mdd(node, b)
+        if ma is None or mb is None:
+            return False
+        key = (id(ma), id(mb), a, b)
+        if key not in self._dep:
+            self._dep[key] = dependent(ma, mb, self.low.succ, self.low.cell_of)
+        return self._dep[key]
+
+    # ------------------------------------------------------------------ loop
+    def run(self, deadline: float | None, node_limit: int | None = None) -> tuple[Node | None, str]:
+        """Best-first search until a conflict-free node is selected.
+
+        Returns:
+            ``(goal node, "found")``, ``(None, "infeasible")`` (tree exhausted) or
+            ``(None, "timeout")`` (deadline or ``node_limit`` expansions reached).
+        """
+        while self.open:
+            if deadline is not None and time.perf_counter() >= deadline:
+                return None, "timeout"
+            if node_limit is not None and self.expanded >= node_limit:
+                return None, "timeout"
+            f, _, _, node = heapq.heappop(self.open)
+            if not node.conflicts:
+                heapq.heappush(self.open, (f, 0, next(self.ids), node))
+                return node, FOUND
+            if not node.h_done:
+                node.h = self.compute_h(node)
+                node.h_done = True
+                if node.g + node.h > node.f:
+                    node.f = node.g + node.h
+                    self.push(node)
+                    continue
+            status = self.expand(node, deadline)
+            if status not in (FOUND, INFEASIBLE):
+                heapq.heappush(self.open, (node.f, len(node.conflicts), next(self.ids), node))
+                return None, status
+        return None, INFEASIBLE
+
+    def expand(self, node: Node, deadline: float | None) -> str:
+        """Split the node on its chosen conflict (or bypass); returns a low-level status."""
+        self.expanded += 1
+        conflict = self.choose(node)
+        kind = node.types.get(conflict, NON_CARDINAL)
+        kids = []
+        for agent, con in split(conflict, self.low.k):
+            kid, status = self.child(node, agent, con, deadline)
+            if kid is None:
+                if status != INFEASIBLE:
+                    return status
+                continue
+            if (
+                self.bypass
+                and kind != CARDINAL
+                and kid.g == node.g
+                and len(kid.conflicts) < len(node.conflicts)
+            ):
+                self._adopt(node, kid, agent)
+                return FOUND
+            kids.append(kid)
+        for kid in kids:
+            self.push(kid)
+        return FOUND
+
+    def _adopt(self, node: Node, kid: Node, agent: int) -> None:
+        """Bypass: take the child's path (optimal under the node's constraints too)."""
+        self.bypasses += 1
+        node.paths = kid.paths
+        node.conflicts = kid.conflicts
+        node.types = kid.types
+        mdd = node.mdds.get(agent)
+        node.mdds = dict(kid.mdds)
+        if mdd is not None:
+            node.mdds[agent] = mdd
+        node.h_done = False
+        node.f = max(node.f, node.g)
+        self.push(node)

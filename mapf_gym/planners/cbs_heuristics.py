@@ -1,0 +1,135 @@
+"""Admissible high-level heuristics for CBS: vertex covers of conflict graphs.
+
+CG (Felner et al. 2018): the robots are vertices and every cardinal conflict an edge; each
+edge needs at least one of its robots to get one timestep longer, so the size of a minimum
+vertex cover is a lower bound on the extra sum of costs. DG uses "dependent" pairs (their
+joint MDD has no conflict-free path) as edges, and WDG (Li et al. 2019) weights each edge by
+the exact extra cost ``w_ij`` of the pair, needing an edge-weighted vertex cover: integers
+``x_i >= 0`` with ``x_i + x_j >= w_ij`` of least sum.
+
+The covers are solved exactly per connected component by branch and bound; a component
+larger than ``max_exact`` robots falls back to a maximal-matching bound (still admissible).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+
+#: Components above this many robots use the matching bound instead of an exact cover.
+MAX_EXACT = 24
+
+
+def _components(edges: Mapping[tuple[int, int], int]) -> list[list[int]]:
+    adj: dict[int, set[int]] = {}
+    for (a, b), w in edges.items():
+        if w > 0:
+            adj.setdefault(a, set()).add(b)
+            adj.setdefault(b, set()).add(a)
+    seen: set[int] = set()
+    comps = []
+    for v in sorted(adj):
+        if v in seen:
+            continue
+        stack, comp = [v], []
+        seen.add(v)
+        while stack:
+            u = stack.pop()
+            comp.append(u)
+            for x in adj[u]:
+                if x not in seen:
+                    seen.add(x)
+                    stack.append(x)
+        comps.append(sorted(comp))
+    return comps
+
+
+def _matching_bound(edges: dict[tuple[int, int], int]) -> int:
+    """Sum of weights over a greedy maximal matching (heaviest first): a lower bound."""
+    used: set[int] = set()
+    total = 0
+    for (a, b), w in sorted(edges.items(), key=lambda e: (-e[1], e[0])):
+        if a not in used and b not in used:
+            used.update((a, b))
+            total += w
+    return total
+
+
+def _exact_weighted(nodes: list[int], edges: dict[tuple[int, int], int], bound: int) -> int:
+    """Least ``sum x`` with ``x_a + x_b >= w_ab``; branch and bound, ``bound`` an upper bound."""
+    nbrs: dict[int, list[tuple[int, int]]] = {v: [] for v in nodes}
+    for (a, b), w in edges.items():
+        nbrs[a].append((b, w))
+        nbrs[b].append((a, w))
+    order = sorted(nodes, key=lambda v: -len(nbrs[v]))
+    pos = {v: i for i, v in enumerate(order)}
+    x: dict[int, int] = {}
+    best = [bound]
+
+    def rest_lb(i: int) -> int:
+        # edges between unassigned vertices: a matching bound on them
+        sub = {e: w for e, w in edges.items() if pos[e[0]] >= i and pos[e[1]] >= i}
+        return _matching_bound(sub)
+
+    def dfs(i: int, total: int) -> None:
+        if total + (rest_lb(i) if i < len(order) else 0) >= best[0]:
+            return
+        if i == len(order):
+            best[0] = total
+            return
+        v = order[i]
+        need = 0  # least value satisfying the edges to assigned neighbours
+        top = 0
+        for u, w in nbrs[v]:
+            top = max(top, w)
+            if u in x:
+                need = max(need, w - x[u])
+        for val in range(need, top + 1):
+            x[v] = val
+            dfs(i + 1, total + val)
+        del x[v]
+
+    dfs(0, 0)
+    return best[0]
+
+
+def weighted_vertex_cover(edges: Mapping[tuple[int, int], int], max_exact: int = MAX_EXACT) -> int:
+    """Least total weight of an edge-weighted vertex cover (see module doc).
+
+    Args:
+        edges: ``(robot a, robot b) -> w_ab >= 0`` (timesteps); edges with ``w = 0`` are ignored.
+        max_exact: components with more robots use the matching bound.
+
+    Returns:
+        A lower bound on the extra sum of costs (exact cover size when every component is small).
+
+    Example:
+        >>> weighted_vertex_cover({(0, 1): 1, (1, 2): 1, (0, 2): 1})
+        2
+        >>> weighted_vertex_cover({(0, 1): 2, (1, 2): 1})
+        2
+    """
+    clean: dict[tuple[int, int], int] = {}
+    for (a, b), w in edges.items():
+        if w > 0 and a != b:
+            key = (min(a, b), max(a, b))
+            clean[key] = max(clean.get(key, 0), int(w))
+    total = 0
+    for comp in _components(clean):
+        members = set(comp)
+        sub = {e: w for e, w in clean.items() if e[0] in members}
+        if len(comp) > max_exact:
+            total += _matching_bound(sub)
+            continue
+        upper = sum(max(w for e, w in sub.items() if v in e) for v in comp) + 1
+        total += _exact_weighted(comp, sub, upper)
+    return total
+
+
+def vertex_cover(edges: Iterable[tuple[int, int]], max_exact: int = MAX_EXACT) -> int:
+    """Size of a minimum vertex cover of an unweighted graph (CG and DG heuristics).
+
+    Example:
+        >>> vertex_cover([(0, 1), (1, 2), (2, 3)])
+        2
+    """
+    return weighted_vertex_cover({e: 1 for e in edges}, max_exact)
