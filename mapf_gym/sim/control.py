@@ -68,10 +68,14 @@ def _stop_speed(dist: float, decel: float, dt: float) -> float:  # pragma: no co
 
 @njit(cache=True)
 def _command_kernel(  # noqa: PLR0913  # pragma: no cover - compiled
-    pos, ang, spd, mode, tpos, tang, prev_mode, hold, line, last_t,
+    pos, ang, spd, mode, tpos, tang, prev_mode, hold, line, unit, last_t,
     h_int, h_prev, s_int, s_prev, params, v_out, w_out,
 ):  # fmt: skip
-    """One control step for every robot (see the module docstring)."""
+    """One control step for every robot (see the module docstring).
+
+    Returns:
+        The index of the first robot with an unknown mode, or -1.
+    """
     dt = params[0]
     v_max = params[1]
     decel = params[2]
@@ -84,6 +88,8 @@ def _command_kernel(  # noqa: PLR0913  # pragma: no cover - compiled
     tol = params[13]
     for i in range(pos.shape[0]):
         m = mode[i]
+        if m < HOLD or m > DRIVE:
+            return i
         theta = ang[i]
         v = spd[i]
         fresh = m != prev_mode[i]
@@ -105,17 +111,22 @@ def _command_kernel(  # noqa: PLR0913  # pragma: no cover - compiled
                     line[i] = math.atan2(dy, dx)
                 else:
                     line[i] = theta
+                unit[i, 0] = math.cos(line[i])
+                unit[i, 1] = math.sin(line[i])
             last_t[i, 0] = tpos[i, 0]
             last_t[i, 1] = tpos[i, 1]
-            ux = math.cos(line[i])
-            uy = math.sin(line[i])
+            ux = unit[i, 0]
+            uy = unit[i, 1]
             along = dx * ux + dy * uy
             lateral = uy * dx - ux * dy  # n . (pos - target), n = u rotated by +90 deg
-            fade = min(max(v / v_max, 0.0), 1.0)
-            ref = line[i] - math.atan(lkp * lateral) * fade
-            align = math.cos(_wrap(line[i] - theta))
+            ref = line[i]
+            steer = lkp * lateral * min(max(v / v_max, 0.0), 1.0)
+            if abs(steer) > 1e-12:
+                ref -= math.atan(steer)
             v_ref = min(v_max, _stop_speed(along, decel, dt), pkp * max(along, 0.0))
-            v_ref *= max(align, 0.0)
+            off = abs(_wrap(line[i] - theta))
+            if off > 1e-3:  # drive slower when not facing the line (not at all beyond 90 deg)
+                v_ref *= max(math.cos(off), 0.0)
         elif m == TURN:
             ref = tang[i]
         else:
@@ -155,6 +166,7 @@ def _command_kernel(  # noqa: PLR0913  # pragma: no cover - compiled
         prev_mode[i] = m
         v_out[i] = v_c
         w_out[i] = w_c
+    return -1
 
 
 class MotionController:
@@ -210,6 +222,7 @@ class MotionController:
         self._prev_mode = np.full(n, _NO_MODE, dtype=np.int8)
         self._hold = np.zeros(n)
         self._line = np.zeros(n)
+        self._unit = np.zeros((n, 2))
         self._last_target = np.zeros((n, 2))
         self._h_int = np.zeros(n)
         self._h_prev = np.zeros(n)
@@ -252,16 +265,17 @@ class MotionController:
         if m.shape != (n,):
             raise ConfigError(f"mode must have shape ({n},), got {m.shape}")
         if m.dtype != np.int8:
+            if m.size and (m.min() < HOLD or m.max() > DRIVE):
+                i = int(np.argmax((m < HOLD) | (m > DRIVE)))
+                raise ConfigError(f"robot {i}: unknown mode {m[i]} (HOLD=0, TURN=1, DRIVE=2)")
             m = m.astype(np.int8)
-        bad = (m < HOLD) | (m > DRIVE)
-        if bad.any():
-            i = int(np.argmax(bad))
-            raise ConfigError(f"robot {i}: unknown mode {int(m[i])} (HOLD=0, TURN=1, DRIVE=2)")
-        _command_kernel(
-            pos, ang, spd, m, tpos, tang, self._prev_mode, self._hold, self._line,
+        bad = _command_kernel(
+            pos, ang, spd, m, tpos, tang, self._prev_mode, self._hold, self._line, self._unit,
             self._last_target, self._h_int, self._h_prev, self._s_int, self._s_prev,
             self._params, self._v, self._w,
         )  # fmt: skip
+        if bad >= 0:
+            raise ConfigError(f"robot {bad}: unknown mode {m[bad]} (HOLD=0, TURN=1, DRIVE=2)")
         return self._v, self._w
 
     def at_target(

@@ -56,79 +56,126 @@ def limit_and_pack(  # pragma: no cover - compiled
         w = min(max(w, -w_max), w_max)
         v_out[i] = v
         w_out[i] = w
-        mid = theta[i] + 0.5 * w * dt  # heading at mid-step: exact chord of the arc's direction
         r = order[i]
-        rec[r, vel_off] = v * math.cos(mid) + dist_v[i, 0]
-        rec[r, vel_off + 1] = v * math.sin(mid) + dist_v[i, 1]
+        if v != 0.0:
+            mid = theta[i] + 0.5 * w * dt  # heading at mid-step: the chord of the arc
+            rec[r, vel_off] = v * math.cos(mid) + dist_v[i, 0]
+            rec[r, vel_off + 1] = v * math.sin(mid) + dist_v[i, 1]
+        else:
+            rec[r, vel_off] = dist_v[i, 0]
+            rec[r, vel_off + 1] = dist_v[i, 1]
         rec[r, ang_off] = w + dist_w[i]
     return -1
 
 
 @njit(cache=True)
-def unpack(rec, order, ang_off, pos_off, vel_off, pos, ang, vel):  # pragma: no cover - compiled
-    """Copy body state from batch records into per-robot arrays (angles wrapped to (-pi, pi])."""
+def unpack_and_separation(  # pragma: no cover - compiled
+    rec, order, ang_off, pos_off, pos, ang, ref, pairs, npairs, half_skin,
+):  # fmt: skip
+    """Copy body state from batch records, then the smallest distance over the listed pairs.
+
+    Angles are wrapped to (-pi, pi]. ``rec`` is ``[bodies, stride]`` with the angle at column
+    ``ang_off`` and the position at ``pos_off``; ``order`` maps robots to record rows.
+
+    ``pairs[:npairs]`` is a Verlet neighbour list built by :func:`neighbour_pairs` at the
+    positions ``ref``: every pair closer than ``horizon + 2 half_skin`` then. While no robot
+    has moved more than ``half_skin`` since, it contains every pair closer than ``horizon``
+    now, so the minimum over it is exact below the horizon.
+
+    Returns:
+        The smallest centre distance over the listed pairs (``inf`` if none), or -1 when a
+        robot moved more than ``half_skin`` and the list must be rebuilt.
+    """
     two_pi = 2.0 * math.pi
+    limit = half_skin * half_skin
+    stale = False
     for i in range(pos.shape[0]):
         r = order[i]
         a = rec[r, ang_off]
         ang[i] = a + two_pi * math.floor((math.pi - a) / two_pi)
-        pos[i, 0] = rec[r, pos_off]
-        pos[i, 1] = rec[r, pos_off + 1]
-        vel[i, 0] = rec[r, vel_off]
-        vel[i, 1] = rec[r, vel_off + 1]
+        x = rec[r, pos_off]
+        y = rec[r, pos_off + 1]
+        pos[i, 0] = x
+        pos[i, 1] = y
+        dx = x - ref[i, 0]
+        dy = y - ref[i, 1]
+        if dx * dx + dy * dy > limit:
+            stale = True
+    if stale:
+        return -1.0
+    best = math.inf
+    for k in range(npairs):
+        i = pairs[k, 0]
+        j = pairs[k, 1]
+        dx = pos[j, 0] - pos[i, 0]
+        dy = pos[j, 1] - pos[i, 1]
+        best = min(best, dx * dx + dy * dy)
+    return math.sqrt(best)
 
 
 @njit(cache=True)
-def min_separation(pos, bin_size, nbx, nby, head, nxt):  # pragma: no cover - compiled
-    """Smallest centre distance over all robot pairs in the same or adjacent bins.
-
-    Robots are binned into squares of side ``bin_size`` (a cell list), so every pair closer
-    than ``bin_size`` is examined: the result is exact whenever the true minimum is below
-    ``bin_size``, and an upper bound (or ``inf``) otherwise. Cost O(N) for bounded density.
+def neighbour_pairs(pos, reach, nbx, nby, head, nxt, pairs):  # pragma: no cover - compiled
+    """List every robot pair closer than ``reach`` (a cell list with bins of side ``reach``).
 
     Args:
-        pos: ``[N, 2]`` positions, metres (bins start at -bin_size, so slightly negative
+        pos: ``[N, 2]`` positions, metres (bins start at -reach, so slightly negative
             coordinates are fine; out-of-range positions are clamped to the border bins).
-        bin_size: bin side, metres.
+        reach: pair distance and bin side, metres.
         nbx: number of bins along x.
         nby: number of bins along y.
         head: ``[nbx * nby]`` int64 work array, all -1 on entry and on return.
         nxt: ``[N]`` int64 work array.
+        pairs: ``[capacity, 2]`` int64 output.
+
+    Returns:
+        ``(count, smallest)``: the number of pairs closer than ``reach`` (when it exceeds the
+        capacity only the first ``capacity`` were stored: grow and call again) and the
+        smallest centre distance among all pairs in the same or adjacent bins, metres (exact
+        when below ``reach``; ``inf`` if there are none).
     """
     n = pos.shape[0]
+    cap = pairs.shape[0]
     bins = np.empty(n, dtype=np.int64)
     for i in range(n):
-        bx = min(max(int(math.floor(pos[i, 0] / bin_size)) + 1, 0), nbx - 1)
-        by = min(max(int(math.floor(pos[i, 1] / bin_size)) + 1, 0), nby - 1)
+        bx = min(max(int(math.floor(pos[i, 0] / reach)) + 1, 0), nbx - 1)
+        by = min(max(int(math.floor(pos[i, 1] / reach)) + 1, 0), nby - 1)
         b = by * nbx + bx
         bins[i] = b
         nxt[i] = head[b]
         head[b] = i
     best = math.inf
+    reach2 = reach * reach
+    count = 0
     for i in range(n):
         b = bins[i]
         bx = b % nbx
         by = b // nbx
-        for oy in range(-1, 2):
-            y = by + oy
-            if y < 0 or y >= nby:
-                continue
-            for ox in range(-1, 2):
-                x = bx + ox
-                if x < 0 or x >= nbx:
+        px = pos[i, 0]
+        py = pos[i, 1]
+        # same bin: the robots after i in the bin's list; then the half stencil E, SW, S, SE
+        for k in range(5):
+            if k == 0:
+                j = nxt[i]
+            else:
+                x = bx + (1, -1, 0, 1)[k - 1]
+                y = by + (0, 1, 1, 1)[k - 1]
+                if x < 0 or x >= nbx or y >= nby:
                     continue
                 j = head[y * nbx + x]
-                while j >= 0:
-                    if j > i:
-                        dx = pos[j, 0] - pos[i, 0]
-                        dy = pos[j, 1] - pos[i, 1]
-                        d = dx * dx + dy * dy
-                        if d < best:
-                            best = d
-                    j = nxt[j]
+            while j >= 0:
+                dx = pos[j, 0] - px
+                dy = pos[j, 1] - py
+                d = dx * dx + dy * dy
+                best = min(best, d)
+                if d < reach2:
+                    if count < cap:
+                        pairs[count, 0] = i
+                        pairs[count, 1] = j
+                    count += 1
+                j = nxt[j]
     for i in range(n):
         head[bins[i]] = -1
-    return math.sqrt(best)
+    return count, math.sqrt(best)
 
 
 @njit(cache=True)

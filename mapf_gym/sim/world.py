@@ -38,7 +38,7 @@ WALL_COLLISION_TYPE = 2
 """pymunk collision type of wall boxes."""
 
 _SET_FIELDS = pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VELOCITY
-_GET_FIELDS = pb.BodyFields.ANGLE | pb.BodyFields.POSITION | pb.BodyFields.VELOCITY
+_GET_FIELDS = pb.BodyFields.ANGLE | pb.BodyFields.POSITION
 _ARB = pb.ArbiterFields
 _ARB_FIELDS = _ARB.BODY_A_ID | _ARB.BODY_B_ID | _ARB.NORMAL | _ARB.CONTACT_COUNT
 _ARB_LAYOUT = pb.get_arbiter_layout(_ARB_FIELDS)
@@ -133,10 +133,13 @@ class World:
         if not (h > 0 and math.isfinite(h)):
             raise ConfigError(f"separation_horizon must be > 0 m, got {separation_horizon!r}")
         self.separation_horizon = h
-        self._nbx = int(math.ceil(grid.width * c / h)) + 2
-        self._nby = int(math.ceil(grid.height * c / h)) + 2
+        # Verlet neighbour list: pairs closer than h + skin, rebuilt once a robot moved skin/2
+        self._skin = 0.4 * h
+        reach = h + self._skin
+        self._nbx = int(math.ceil(grid.width * c / reach)) + 2
+        self._nby = int(math.ceil(grid.height * c / reach)) + 2
         self._head = np.full(self._nbx * self._nby, -1, dtype=np.int64)
-        dt = robot.control_dt
+        dt = self._dt = robot.control_dt
         dw = robot.max_angular_acceleration * dt
         self._limits = np.array(
             [
@@ -156,7 +159,6 @@ class World:
         self._get_stride = get_layout.float_stride
         self._get_ang = get_layout[pb.BodyFields.ANGLE][0]
         self._get_pos = get_layout[pb.BodyFields.POSITION][0]
-        self._get_vel = get_layout[pb.BodyFields.VELOCITY][0]
         self.space: pymunk.Space | None = None
         self._n = 0
 
@@ -202,16 +204,17 @@ class World:
         self._min_sep = math.inf
         self._pos = pos.copy()
         self._ang = np.angle(np.exp(1j * ang))
-        self._vel = np.zeros((n, 2))
+        self._prev_pos = self._pos
         self._v = np.zeros(n)
         self._w = np.zeros(n)
         self._dist_v = np.zeros((n, 2))
         self._dist_w = np.zeros(n)
         self._has_dist = False
         self._nxt = np.empty(n, dtype=np.int64)
-        for a in (self._pos, self._ang, self._vel, self._v, self._w):
+        self._pairs = np.empty((4 * n + 16, 2), dtype=np.int64)
+        for a in (self._pos, self._ang, self._v, self._w):
             a.setflags(write=False)
-        self._update_separation()
+        self._min_sep = self._rebuild_pairs(self._pos)
 
     def _check_placement(self, pos: np.ndarray, ang: np.ndarray) -> None:
         """Raise ConfigError naming the first robot placed badly."""
@@ -301,8 +304,11 @@ class World:
 
     @property
     def velocities(self) -> np.ndarray:
-        """``[N, 2]`` actual body velocities after the last step, m/s (contacts included)."""
-        return self._vel
+        """``[N, 2]`` actual mean velocities over the last step, m/s (contacts included).
+
+        The displacement of the last control step divided by its length (zeros after reset).
+        """
+        return (self._pos - self._prev_pos) * self.robot.control_rate
 
     @property
     def speeds(self) -> np.ndarray:
@@ -391,7 +397,7 @@ class World:
             raise ExecutionError(
                 f"v_cmd and w_cmd must have shape ({n},), got {v_cmd.shape} and {w_cmd.shape}"
             )
-        dt = self._limits[0]
+        dt = self._dt
         if self.uncertainty is not None:
             v_cmd, w_cmd = self.uncertainty.apply(self.time, dt, v_cmd, w_cmd)
             d = self.uncertainty.disturbance(self.time, dt, self._ang)
@@ -450,17 +456,33 @@ class World:
         rec = rec.reshape(self._n_native, self._get_stride)
         pos = np.empty((n, 2))
         ang = np.empty(n)
-        vel = np.empty((n, 2))
-        kernels.unpack(rec, self._order, self._get_ang, self._get_pos, self._get_vel, pos, ang, vel)
-        for a in (pos, ang, vel, v_out, w_out):
-            a.setflags(write=False)
-        self._pos, self._ang, self._vel, self._v, self._w = pos, ang, vel, v_out, w_out
-        self._update_separation()
+        d = kernels.unpack_and_separation(
+            rec, self._order, self._get_ang, self._get_pos, pos, ang, self._ref_pos,
+            self._pairs, self._npairs, 0.5 * self._skin,
+        )  # fmt: skip
+        if d < 0.0:
+            d = self._rebuild_pairs(pos)
+        if d < self._min_sep:
+            self._min_sep = d
+        pos.flags.writeable = False
+        ang.flags.writeable = False
+        v_out.flags.writeable = False
+        w_out.flags.writeable = False
+        self._prev_pos = self._pos
+        self._pos, self._ang, self._v, self._w = pos, ang, v_out, w_out
 
-    def _update_separation(self) -> None:
-        if self._n >= 2:
-            d = kernels.min_separation(
-                self._pos, self.separation_horizon, self._nbx, self._nby, self._head, self._nxt
+    def _rebuild_pairs(self, pos: np.ndarray) -> float:
+        """Rebuild the neighbour list at ``pos``; returns the smallest distance found, m."""
+        self._ref_pos = pos
+        self._npairs = 0
+        if self._n < 2:
+            return math.inf
+        reach = self.separation_horizon + self._skin
+        while True:
+            count, best = kernels.neighbour_pairs(
+                pos, reach, self._nbx, self._nby, self._head, self._nxt, self._pairs
             )
-            if d < self._min_sep:
-                self._min_sep = d
+            if count <= len(self._pairs):
+                self._npairs = count
+                return best
+            self._pairs = np.empty((2 * count, 2), dtype=np.int64)
