@@ -82,73 +82,104 @@ class ActionArrays:
     costs: np.ndarray  # [N] plan cost of each robot
 
 
-def _concat_paths(plan: Plan, instance: Instance):
-    """Concatenate every robot's waypoints; returns cells, times, headings (-1: none), robot."""
+@dataclass
+class _Waypoints:
+    """Every robot's waypoints concatenated (robot-major), and the steps between them."""
+
+    x: np.ndarray
+    y: np.ndarray
+    times: np.ndarray
+    heads: np.ndarray  # -1 where the plan gives no heading
+    robot: np.ndarray
+    firsts: np.ndarray  # [N] index of each robot's first waypoint
+    lengths: np.ndarray  # [N]
+    steps: np.ndarray  # index of the waypoint each step departs from
+    dx: np.ndarray
+    dy: np.ndarray
+
+
+def _concat_paths(plan: Plan, instance: Instance) -> _Waypoints:
+    """Concatenate every robot's waypoints; headings -1 where unknown."""
     n = plan.num_robots
     lengths = np.array([len(p) for p in plan.paths], dtype=np.int64)
     cells = np.concatenate([p.cells for p in plan.paths]) if n else np.zeros((0, 2), np.int64)
     times = np.concatenate([p.times for p in plan.paths]) if n else np.zeros(0)
     heads = np.full(len(times), -1, dtype=np.int64)
-    firsts = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int64) if n else lengths
-    pos = 0
+    firsts = np.zeros(n, dtype=np.int64)
+    firsts[1:] = np.cumsum(lengths)[:-1]
     for i, p in enumerate(plan.paths):
         if p.headings is not None:
-            heads[pos : pos + len(p)] = p.headings
+            heads[firsts[i] : firsts[i] + len(p)] = p.headings
         else:
-            heads[pos] = instance.start_heading(i)
-        pos += len(p)
+            heads[firsts[i]] = instance.start_heading(i)
     robot = np.repeat(np.arange(n, dtype=np.int64), lengths)
-    return cells, times, heads, robot, firsts, lengths
+    x, y = np.ascontiguousarray(cells[:, 0]), np.ascontiguousarray(cells[:, 1])
+    steps = np.flatnonzero(robot[1:] == robot[:-1])
+    return _Waypoints(
+        x,
+        y,
+        times,
+        heads,
+        robot,
+        firsts,
+        lengths,
+        steps,
+        x[steps + 1] - x[steps],
+        y[steps + 1] - y[steps],
+    )
 
 
-def _check_input(plan: Plan, instance: Instance, cells, times, heads, robot, firsts) -> None:
+def _check_input(plan: Plan, instance: Instance, w: _Waypoints) -> None:
     """Cheap checks that action building needs (full validation is :func:`validate`)."""
     if plan.num_robots != instance.num_robots:
         raise InvalidPlanError(
             [f"plan has {plan.num_robots} robots, instance has {instance.num_robots}"]
         )
     grid = instance.grid
-    xs, ys = cells[:, 0], cells[:, 1]
+    xs, ys, times, robot = w.x, w.y, w.times, w.robot
+
+    def at(k: int) -> str:
+        return f"({int(xs[k])}, {int(ys[k])})"
+
     bad = np.flatnonzero((xs < 0) | (xs >= grid.width) | (ys < 0) | (ys >= grid.height))
     errors = [
-        f"robot {int(robot[w])}: at time {times[w]:g} on {tuple(cells[w].tolist())}, outside "
-        f"the {grid.width}x{grid.height} map"
-        for w in bad[:5].tolist()
+        f"robot {int(robot[k])}: at time {times[k]:g} on {at(k)}, outside the "
+        f"{grid.width}x{grid.height} map"
+        for k in bad[:5].tolist()
     ]
-    bad_h = np.flatnonzero((heads < -1) | (heads > 3))
+    bad_h = np.flatnonzero((w.heads < -1) | (w.heads > 3))
     errors += [
-        f"robot {int(robot[w])}: heading {int(heads[w])} at time {times[w]:g} not in 0..3"
-        for w in bad_h[:5].tolist()
+        f"robot {int(robot[k])}: heading {int(w.heads[k])} at time {times[k]:g} not in 0..3"
+        for k in bad_h[:5].tolist()
     ]
-    start_bad = np.flatnonzero(np.any(cells[firsts] != instance.starts, axis=1))
+    f = w.firsts
+    start_bad = np.flatnonzero((xs[f] != instance.starts[:, 0]) | (ys[f] != instance.starts[:, 1]))
     errors += [
-        f"robot {i}: plan starts at {tuple(cells[firsts[i]].tolist())}, instance start "
-        f"is {instance.start(i)}"
+        f"robot {i}: plan starts at {at(f[i])}, instance start is {instance.start(i)}"
         for i in start_bad[:5].tolist()
     ]
-    same = robot[1:] == robot[:-1]
-    steps = np.flatnonzero(same)
-    jump = np.abs(cells[steps + 1] - cells[steps]).sum(axis=1) > 1
-    for w in steps[jump][:5].tolist():
+    steps = w.steps
+    jump = np.abs(w.dx) + np.abs(w.dy) > 1
+    for k in steps[jump][:5].tolist():
         errors.append(
-            f"robot {int(robot[w])}: jumps from {tuple(cells[w].tolist())} at time {times[w]:g} "
-            f"to {tuple(cells[w + 1].tolist())} (not a 4-neighbour)"
+            f"robot {int(robot[k])}: jumps from {at(k)} at time {times[k]:g} to {at(k + 1)} "
+            "(not a 4-neighbour)"
         )
     back = times[steps + 1] <= times[steps]
-    for w in steps[back][:5].tolist():
-        errors.append(f"robot {int(robot[w])}: time goes from {times[w]:g} to {times[w + 1]:g}")
+    for k in steps[back][:5].tolist():
+        errors.append(f"robot {int(robot[k])}: time goes from {times[k]:g} to {times[k + 1]:g}")
     if errors:
         raise InvalidPlanError(errors)
 
 
-def _costs(cells, times, robot, firsts, lengths) -> np.ndarray:
+def _costs(w: _Waypoints) -> np.ndarray:
     """Per-robot costs as :meth:`RobotPath.cost` defines them, vectorised."""
-    if len(firsts) == 0:
+    if len(w.firsts) == 0:
         return np.zeros(0)
-    last = firsts + lengths - 1
-    away = np.any(cells != cells[last[robot]], axis=1)
-    last_away = np.maximum.reduceat(np.where(away, np.arange(len(away)), -1), firsts)
-    return np.where(last_away >= 0, times[np.maximum(last_away, 0) + 1], 0.0)
+    last = (w.firsts + w.lengths - 1)[w.robot]
+    away = (w.x != w.x[last]) | (w.y != w.y[last])
+    last_away = np.maximum.reduceat(np.where(away, np.arange(len(away)), -1), w.firsts)
+    return np.where(last_away >= 0, w.times[np.maximum(last_away, 0) + 1], 0.0)
 
 
 def plan_actions(plan: Plan, instance: Instance, split_moves: bool = True) -> ActionArrays:
@@ -165,77 +196,77 @@ def plan_actions(plan: Plan, instance: Instance, split_moves: bool = True) -> Ac
     """
     grid = instance.grid
     width, height, size = grid.width, grid.height, float(grid.cell_size)
-    cells, times, heads, robot, firsts, lengths = _concat_paths(plan, instance)
-    _check_input(plan, instance, cells, times, heads, robot, firsts)
+    w = _concat_paths(plan, instance)
+    _check_input(plan, instance, w)
     n = plan.num_robots
-    steps = np.flatnonzero(robot[1:] == robot[:-1])  # waypoint index each step departs from
-    c0, c1 = cells[steps], cells[steps + 1]
-    d = c1 - c0
-    is_move = np.abs(d).sum(axis=1) == 1
-    move_dir = np.select([d[:, 1] < 0, d[:, 0] > 0, d[:, 1] > 0], [0, 1, 2], 3)
+    steps, dx, dy, heads = w.steps, w.dx, w.dy, w.heads
+    is_move = (np.abs(dx) + np.abs(dy)) == 1
+    move_dir = np.select([dy < 0, dx > 0, dy > 0], [0, 1, 2], 3)
     # heading after each waypoint: the move's direction, else the plan's heading, else carried
-    after = np.where(is_move, move_dir, heads[steps + 1])
     head_w = heads.copy()
-    head_w[steps + 1] = after
+    head_w[steps + 1] = np.where(is_move, move_dir, heads[steps + 1])
     known = np.where(head_w >= 0, np.arange(len(head_w)), 0)
     head_w = head_w[np.maximum.accumulate(known)] if len(head_w) else head_w
-    h_before, h_after = head_w[steps], head_w[steps + 1]
-    diff = (h_after - h_before) % 4
+    h_before = head_w[steps]
+    diff = (head_w[steps + 1] - h_before) % 4
     n_turn = _TURN_COUNT[diff]
-    n_move = is_move.astype(np.int64) * (2 if split_moves else 1)
-    n_act = n_turn + n_move
+    n_act = n_turn + is_move * (2 if split_moves else 1)
     total = int(n_act.sum())
     step_of = np.repeat(np.arange(len(steps)), n_act)
-    first_of_step = np.cumsum(n_act) - n_act
-    k = np.arange(total) - first_of_step[step_of]
+    k = np.arange(total) - (np.cumsum(n_act) - n_act)[step_of]
     s = steps[step_of]
     turn = k < n_turn[step_of]
     sign = _TURN_SIGN[diff][step_of]
     heading = np.where(turn, (h_before[step_of] + sign * (k + 1)) % 4, move_dir[step_of])
     part = np.where(turn, -1, (k - n_turn[step_of]) if split_moves else -1).astype(np.int8)
-    a0, a1 = cells[s], cells[s + 1]
-    cell0 = cell_location(a0[:, 0], a0[:, 1], width)
-    cell1 = cell_location(a1[:, 0], a1[:, 1], width)
-    p0 = (a0 + 0.5) * size
-    p1 = (a1 + 0.5) * size
+    x0, y0, x1, y1 = w.x[s], w.y[s], w.x[s + 1], w.y[s + 1]
+    cell0 = y0 * width + x0
+    cell1 = y1 * width + x1
+    start_pos = np.empty((total, 2))
+    end_pos = np.empty((total, 2))
     if split_moves:
-        mid = midpoint_location(a0[:, 0], a0[:, 1], a1[:, 0], a1[:, 1], width, height)
-        pm = (p0 + p1) / 2.0
+        mid = midpoint_location(x0, y0, x1, y1, width, height)
         first, second = part == 0, part == 1
         start_loc = np.where(second, mid, cell0)
         end_loc = np.where(turn, cell0, np.where(first, mid, cell1))
-        start_pos = np.where(second[:, None], pm, p0)
-        end_pos = np.where(turn[:, None], p0, np.where(first[:, None], pm, p1))
+        for c, (a0, a1) in enumerate(((x0, x1), (y0, y1))):
+            p0 = (a0 + 0.5) * size
+            pm = ((a0 + a1) * 0.5 + 0.5) * size
+            start_pos[:, c] = np.where(second, pm, p0)
+            end_pos[:, c] = np.where(turn, p0, np.where(first, pm, (a1 + 0.5) * size))
     else:
         start_loc = cell0
         end_loc = np.where(turn, cell0, cell1)
-        start_pos = p0
-        end_pos = np.where(turn[:, None], p0, p1)
-    act_robot = robot[s]
+        for c, (a0, a1) in enumerate(((x0, x1), (y0, y1))):
+            start_pos[:, c] = (a0 + 0.5) * size
+            end_pos[:, c] = (np.where(turn, a0, a1) + 0.5) * size
+    act_robot = w.robot[s]
     offsets = np.zeros(n + 1, dtype=np.int64)
     offsets[1:] = np.cumsum(np.bincount(act_robot, minlength=n))
-    last = firsts + lengths - 1 if n else lengths
-    goal_pos = (cells[last] + 0.5) * size
-    costs = _costs(cells, times, robot, firsts, lengths)
+    last = w.firsts + w.lengths - 1
+    goal_pos = (np.stack([w.x[last], w.y[last]], axis=1) + 0.5) * size
+    costs = _costs(w)
+    step_robot = w.robot[steps]
+    times = w.times
     dt = times[steps + 1] - times[steps]
-    waiting = ~is_move & (diff == 0) & (times[steps + 1] <= costs[robot[steps]])
-    wait_time = np.bincount(robot[steps], weights=dt * waiting, minlength=n)
+    waiting = ~is_move & (diff == 0) & (times[steps + 1] <= costs[step_robot])
+    wait_time = np.bincount(step_robot, weights=dt * waiting, minlength=n)
     return ActionArrays(
         offsets=offsets,
         robot=act_robot,
-        kind=np.where(turn, TURN, MOVE).astype(np.int8),
-        start_pos=start_pos.astype(np.float64),
-        end_pos=end_pos.astype(np.float64),
-        heading=heading.astype(np.int64),
-        quarter_turns=np.where(turn, sign, 0).astype(np.int64),
-        start_loc=start_loc.astype(np.int64),
-        end_loc=end_loc.astype(np.int64),
-        planned_time=times[s].astype(np.float64),
-        waypoint=(s - firsts[act_robot]).astype(np.int64),
+        kind=np.where(turn, TURN, MOVE).astype(np.int8, copy=False),
+        start_pos=start_pos.astype(np.float64, copy=False),
+        end_pos=end_pos.astype(np.float64, copy=False),
+        heading=heading.astype(np.int64, copy=False),
+        quarter_turns=np.where(turn, sign, 0).astype(np.int64, copy=False),
+        start_loc=start_loc.astype(np.int64, copy=False),
+        end_loc=end_loc.astype(np.int64, copy=False),
+        planned_time=times[s].astype(np.float64, copy=False),
+        waypoint=(s - w.firsts[act_robot]).astype(np.int64, copy=False),
         part=part,
-        start_headings=heads[firsts].astype(np.int64) if n else np.zeros(0, np.int64),
+        start_headings=heads[w.firsts].astype(np.int64, copy=False),
         goal_pos=goal_pos.astype(np.float64).reshape(n, 2),
-        moves=np.bincount(robot[steps], weights=is_move, minlength=n).astype(np.int64),
-        wait_time=wait_time.astype(np.float64),
-        costs=costs.astype(np.float64),
+        moves=np.bincount(step_robot, weights=is_move, minlength=n).astype(np.int64, copy=False),
+        wait_time=wait_time.astype(np.float64, copy=False),
+        costs=costs.astype(np.float64, copy=False),
     )

@@ -47,6 +47,14 @@ def time_ranks(planned_time: np.ndarray) -> tuple[np.ndarray, int]:
     return rank.astype(np.int64).reshape(-1), int(len(uniq))
 
 
+def _argsort_stable(key: np.ndarray) -> np.ndarray:
+    """``np.argsort(key, kind="stable")``, faster: a quicksort on ``key * n + index``."""
+    n = len(key)
+    if n == 0 or (int(key.max()) + 1) * n >= 2**62 or int(key.min()) < 0:
+        return np.argsort(key, kind="stable")
+    return np.argsort(key * n + np.arange(n))
+
+
 def _search(haystack: np.ndarray, needles: np.ndarray, order: np.ndarray, side: str) -> np.ndarray:
     """``np.searchsorted(haystack, needles, side)``, fast: needles visited in sorted order."""
     out = np.empty(len(needles), dtype=np.int64)
@@ -71,7 +79,7 @@ class _Index:
     def __init__(self, acts: ActionArrays, rank: np.ndarray, num_ranks: int):
         self.num_ranks = nr = num_ranks
         key = acts.start_loc * nr + rank
-        self.order = np.argsort(key, kind="stable")
+        self.order = _argsort_stable(key)
         self.key = key[self.order]
         self.loc = acts.start_loc[self.order]
         self.robot = acts.robot[self.order]
@@ -81,10 +89,16 @@ class _Index:
         run_start = np.maximum.accumulate(np.where(new_run, k, 0)) if len(k) else k
         self.prev_other = run_start - 1
         self.arr_key = acts.end_loc * nr + rank
-        arr_order = np.argsort(self.arr_key)
-        self.upto = _search(self.key, self.arr_key, arr_order, "right")
-        self.loc_lo = _search(self.key, acts.end_loc * nr, arr_order, "left")
-        self.eq_lo = _search(self.key, self.arr_key, arr_order, "left")
+        self.upto = _search(self.key, self.arr_key, np.argsort(self.arr_key), "right")
+        span = int(max(acts.start_loc.max(), acts.end_loc.max())) + 1 if len(k) else 0
+        self.loc_lo = np.searchsorted(self.loc, np.arange(span))[acts.end_loc]
+        # first departure with the same key as the last one <= q (equal keys form runs)
+        key_start = np.ones(len(k), dtype=bool)
+        key_start[1:] = self.key[1:] != self.key[:-1]
+        run_of_key = np.maximum.accumulate(np.where(key_start, k, 0)) if len(k) else k
+        last = np.maximum(self.upto - 1, 0)
+        equal = (self.upto > 0) & (self.key[last] == self.arr_key)
+        self.eq_lo = np.where(equal, run_of_key[last], self.upto)
 
 
 def sparse_type2(acts: ActionArrays, idx: _Index) -> tuple[np.ndarray, np.ndarray]:
@@ -120,7 +134,7 @@ def _reduce_pairs(src: np.ndarray, dst: np.ndarray, robot: np.ndarray, offsets: 
     a = int(offsets[-1])
     n = len(offsets) - 1
     pair = robot[src] * n + robot[dst]
-    order = np.argsort(pair * a + (a - 1 - src), kind="stable")  # ties keep dst ascending
+    order = _argsort_stable(pair * a + (a - 1 - src))  # ties keep dst ascending
     src, dst, pair = src[order], dst[order], pair[order]
     start = np.ones(len(src), dtype=bool)
     start[1:] = pair[1:] != pair[:-1]
@@ -142,26 +156,31 @@ def dense_type2_count(acts: ActionArrays, idx: _Index, rank: np.ndarray) -> int:
 
     For each action ``q``: the departures at ``q``'s end location with a planned time
     ``<= q``'s (binary searches on the location-sorted departures), minus those of ``q``'s own
-    robot (the same count on departures sorted by (robot, location, time)).
+    robot. The latter are counted in one sort of (robot, location, time) keys of departures
+    and arrivals together, departures first on ties.
     """
     if len(rank) == 0:
         return 0
     total = int((idx.upto - idx.loc_lo).sum())
     nr = idx.num_ranks
     span = int(max(acts.start_loc.max(), acts.end_loc.max())) + 1
-    if (acts.offsets.size * span + span) * nr < 2**62:
-        g_dep = acts.robot * span + acts.start_loc
-        g_arr = acts.robot * span + acts.end_loc
+    base = acts.robot * span
+    if (len(acts.offsets) * span + span) * nr * 2 < 2**62:
+        g_dep, g_arr = base + acts.start_loc, base + acts.end_loc
     else:  # compress (robot, location) pairs so that the keys fit in 64 bits
-        base = acts.robot * span
         both = np.concatenate([base + acts.start_loc, base + acts.end_loc])
         _, gid = np.unique(both, return_inverse=True)
         g_dep, g_arr = np.split(gid.reshape(-1).astype(np.int64), 2)
-    own_dep = np.sort(g_dep * nr + rank)
-    needle = g_arr * nr + rank
-    order = np.argsort(needle)
-    own = _search(own_dep, needle, order, "right") - _search(own_dep, g_arr * nr, order, "left")
-    return total - int(own.sum())
+    keys = np.sort(np.concatenate([(g_dep * nr + rank) * 2, (g_arr * nr + rank) * 2 + 1]))
+    is_dep = (keys & 1) == 0
+    before = np.cumsum(is_dep) - is_dep  # departures sorted before each entry
+    group = keys >> 1
+    group //= nr
+    start = np.ones(len(keys), dtype=bool)
+    start[1:] = group[1:] != group[:-1]
+    group_first = np.maximum.accumulate(np.where(start, np.arange(len(keys)), 0))
+    own = before - before[group_first]
+    return total - int(own[~is_dep].sum())
 
 
 def dense_equal_time_pairs(acts: ActionArrays, idx: _Index) -> tuple[np.ndarray, np.ndarray]:
@@ -175,10 +194,18 @@ def dense_equal_time_pairs(acts: ActionArrays, idx: _Index) -> tuple[np.ndarray,
     return src[other], dst[other]
 
 
+#: Relaxation rounds before falling back to Kahn's algorithm (valid split plans need <= 4).
+_RELAX_ROUNDS = 8
+
+
 def equal_time_levels(acts: ActionArrays, idx: _Index, rank: np.ndarray) -> np.ndarray:
     """Topological level of each action inside its equal-time sub-graph.
 
-    Sorting actions by (planned time, level) is a topological order of the ADG.
+    The level is the length of the longest path of equal-time edges (type-1, and type-2 under
+    the dense rule) that ends at the action; sorting actions by (planned time, level) is a
+    topological order of the ADG. Computed by relaxation: along each robot's runs of
+    equal-time actions with a segmented running maximum, across robots over the equal-time
+    dense pairs, until nothing changes (a few rounds: the longest equal-time chain).
 
     Raises:
         ADGCycleError: the dense ADG has a cycle; names the robots and actions on it.
@@ -187,11 +214,28 @@ def equal_time_levels(acts: ActionArrays, idx: _Index, rank: np.ndarray) -> np.n
     level = np.zeros(a, dtype=np.int64)
     if a == 0:
         return level
-    off = acts.offsets
-    t1 = np.flatnonzero((acts.robot[1:] == acts.robot[:-1]) & (rank[1:] == rank[:-1]))
     s2, d2 = dense_equal_time_pairs(acts, idx)
-    src = np.concatenate([t1, s2])
-    dst = np.concatenate([t1 + 1, d2])
+    g = np.arange(a, dtype=np.int64)
+    run_start = np.ones(a, dtype=bool)
+    run_start[1:] = (acts.robot[1:] != acts.robot[:-1]) | (rank[1:] != rank[:-1])
+    big = 4 * a + 4
+    run_off = (np.cumsum(run_start) - 1) * big
+    for _ in range(_RELAX_ROUNDS):
+        # along type-1 runs: level[g] = max over earlier j in the run of level[j] + (g - j)
+        new = np.maximum.accumulate(level - g + run_off) - run_off + g
+        if len(s2):
+            np.maximum.at(new, d2, new[s2] + 1)
+        if np.array_equal(new, level):
+            return level
+        level = new
+    t1 = np.flatnonzero(~run_start[1:])
+    return _kahn_levels(acts, np.concatenate([t1, s2]), np.concatenate([t1 + 1, d2]))
+
+
+def _kahn_levels(acts: ActionArrays, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """Levels by Kahn's algorithm over the given edges; raises on a cycle, naming it."""
+    a = len(acts.robot)
+    level = np.zeros(a, dtype=np.int64)
     indeg = np.bincount(dst, minlength=a)
     alive = np.ones(len(src), dtype=bool)
     frontier = np.flatnonzero(indeg == 0)
@@ -210,7 +254,7 @@ def equal_time_levels(acts: ActionArrays, idx: _Index, rank: np.ndarray) -> np.n
         frontier = cand[indeg[cand] == 0]
         depth += 1
     if not removed.all():
-        _raise_cycle(acts, src[alive], dst[alive], removed, off)
+        _raise_cycle(acts, src[alive], dst[alive], removed, acts.offsets)
     return level
 
 
