@@ -32,6 +32,7 @@ import numpy as np
 from mapf_gym.aliases import HEADING_ANGLES
 from mapf_gym.errors import ConfigError
 from mapf_gym.execution import kernels as K
+from mapf_gym.execution.recording import TrajectoryRecorder
 from mapf_gym.execution.release import ReleaseState
 from mapf_gym.execution.segments import MOVE, TURN, check_actions, straight_runs
 from mapf_gym.execution.stall import describe_stall
@@ -113,6 +114,10 @@ class ADGExecutor:
         self.record_rate = record_rate
         self._hold_mode, self._turn_mode, self._drive_mode = _controller_modes()
         self._setup_adg(adg)
+        self._recorder = None
+        if record_rate is not None:
+            goals = np.floor(self._goal_pos / self.robot.cell_size).astype(np.int64)
+            self._recorder = TrajectoryRecorder(record_rate, self.robot.radius, goals)
         self.max_time = float(max_time) if max_time is not None else self._default_max_time()
         if not self.max_time > 0:
             raise ConfigError(f"max_time must be positive, got {max_time}")
@@ -138,8 +143,8 @@ class ADGExecutor:
             self._offsets,
             self._start_headings,
         )
-        robot_of = np.repeat(np.arange(self.num_robots), np.diff(self._offsets))
-        self._run_end = straight_runs(self._kind, self._heading, robot_of)
+        self._robot_of = np.repeat(np.arange(self.num_robots), np.diff(self._offsets))
+        self._run_end = straight_runs(self._kind, self._heading, self._robot_of)
         self._first = self._offsets[:-1]
         self._last = self._offsets[1:]
         counts = np.diff(self._offsets)
@@ -168,11 +173,14 @@ class ADGExecutor:
         """A generous time limit: 20 times the longest solo rest-to-rest run, plus 10 min."""
         r = self.robot
         cost = np.where(self._kind == TURN, r.quarter_turns_time(1), 0.0)
-        moves = self._kind == MOVE
-        dist = np.linalg.norm(self._end_pos - np.asarray(self.adg.start_pos).reshape(-1, 2), axis=1)
-        cost[moves] = [r.straight_time(d) for d in dist[moves].tolist()] if moves.any() else []
-        per_robot = np.add.reduceat(cost, self._first) if len(cost) else np.zeros(0)
-        per_robot = per_robot[np.diff(self._offsets) > 0] if len(cost) else per_robot
+        moves = np.flatnonzero(self._kind == MOVE)
+        if len(moves):
+            start = np.asarray(self.adg.start_pos, dtype=np.float64).reshape(-1, 2)[moves]
+            dist = np.round(np.linalg.norm(self._end_pos[moves] - start, axis=1), 9)
+            lengths, inverse = np.unique(dist, return_inverse=True)
+            times = np.array([r.straight_time(d) for d in lengths.tolist()])
+            cost[moves] = times[inverse.reshape(-1)]
+        per_robot = np.bincount(self._robot_of, weights=cost, minlength=self.num_robots)
         longest = float(per_robot.max()) if len(per_robot) else 0.0
         return 600.0 + 20.0 * longest
 
@@ -202,8 +210,8 @@ class ADGExecutor:
         self._stalled: tuple[int, ...] = ()
         self._anchor = self._start_positions.copy()
         self._last_progress = 0.0
-        self._samples: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
-        self._next_sample = 0.0
+        if self._recorder is not None:
+            self._recorder.clear()
         self._q_next = math.inf
         self._changed = np.zeros(n, dtype=bool)
         self._num_finished = 0
@@ -289,21 +297,9 @@ class ADGExecutor:
     # ---- finishing, recording, ending ---------------------------------------------------
 
     def _record(self, force: bool = False) -> None:
-        if self.record_rate is None:
-            return
-        t = self.world.time
-        if not force and t + 1e-9 < self._next_sample:
-            return
-        w = self.world
-        self._samples.append(
-            (
-                t,
-                np.array(w.positions, dtype=np.float32),
-                np.array(w.angles, dtype=np.float32),
-                self._finished.copy(),
-            )
-        )
-        self._next_sample = t + 1.0 / self.record_rate
+        if self._recorder is not None:
+            w = self.world
+            self._recorder.sample(w.time, w.positions, w.angles, self._finished, force)
 
     def _check_end(self, progressed: bool) -> None:
         w = self.world
@@ -403,20 +399,7 @@ class ADGExecutor:
 
     def trajectory(self) -> Trajectory | None:
         """The recorded motion (``None`` when not recording)."""
-        if self.record_rate is None or not self._samples:
-            return None
-        times = np.array([s[0] for s in self._samples])
-        keep = np.concatenate([[True], np.diff(times) > 1e-12])
-        samples = [s for s, k in zip(self._samples, keep) if k]
-        goals = np.floor(self._goal_pos / self.robot.cell_size).astype(np.int64)
-        return Trajectory(
-            np.array([s[0] for s in samples]),
-            np.stack([s[1] for s in samples]),
-            np.stack([s[2] for s in samples]),
-            self.robot.radius,
-            goals,
-            np.stack([s[3] for s in samples]),
-        )
+        return None if self._recorder is None else self._recorder.trajectory()
 
 
 def _has_latency(model: Any) -> bool:
