@@ -22,7 +22,10 @@ Loops (gains from :class:`mapf_gym.robot.RobotModel`):
       still stop at the reference. So the loop cannot overshoot or oscillate, whatever the
       gains. With ``kp = control_rate`` (the default at 10 Hz) it is deadbeat.
     * Speed PID on ``v_ref - v``: the PID gives an acceleration (m/s^2) that is integrated into
-      the speed command, again without crossing the reference within a step.
+      the speed command. The reference is a hard ceiling: above it the command is the
+      reference itself (braking at the limit, so DRIVE never overshoots a target whatever the
+      gains or the control rate); below it the PID accelerates towards it without crossing it.
+      With ``speed_kp = control_rate`` (the default at 10 Hz) the loop is deadbeat.
     * Cross-track correction in DRIVE: the heading reference is the line direction minus
       ``atan(lateral_kp * e_lat)`` (``e_lat`` the signed lateral offset from the line, m),
       faded in with speed so a robot at rest never rotates to correct it.
@@ -156,11 +159,12 @@ def _command_kernel(  # noqa: PLR0913  # pragma: no cover - compiled
             s_int[i] = 0.0
             s_prev[i] = es
         acc = skp * es + ski * s_int[i] + skd * (es - s_prev[i]) / dt
-        v_c = v + acc * dt
-        if (v_ref - v) * (v_ref - v_c) < 0.0:
-            v_c = v_ref  # never cross the reference within one step
+        # The reference is a hard ceiling (it is the stopping curve): above it the robot
+        # brakes straight to it (the World applies the deceleration limit); below it the PID
+        # accelerates towards it without crossing it.
+        v_c = v_ref if v >= v_ref else min(v + acc * dt, v_ref)
         v_c = min(max(v_c, 0.0), v_max)
-        if v_c == v + acc * dt:
+        if v < v_ref and v_c == v + acc * dt:
             s_int[i] += es * dt
         s_prev[i] = es
         prev_mode[i] = m

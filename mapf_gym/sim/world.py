@@ -339,10 +339,18 @@ class World:
     def min_separation(self) -> float:
         """Smallest centre distance between two robots seen since reset, metres.
 
-        Sampled after every control step with a cell-list check (exact for every pair closer
-        than :attr:`separation_horizon`) and at every contact begin event (physics substep
-        resolution). Values at or above the horizon are upper bounds of the true minimum;
-        ``inf`` with fewer than 2 robots or when no two robots were ever in adjacent bins.
+        Sampled after every control step and at every robot-robot contact begin event
+        (physics-substep resolution). Guarantee: whenever two robots are closer than
+        :attr:`separation_horizon` (default one cell) at a control step, their distance is
+        included, so a minimum below the horizon is exact (at control-step sampling; between
+        samples two robots close in by at most ``2 max_speed control_dt``). Values at or above
+        the horizon are upper bounds; ``inf`` with fewer than 2 robots or when no two robots
+        were ever near each other.
+
+        How: a Verlet neighbour list of all pairs closer than ``horizon + skin`` (skin = 0.4
+        horizon), built with a cell list in O(N) and rebuilt whenever some robot has moved
+        more than ``skin / 2`` since; in between only the listed pairs are measured. No
+        O(N^2) work at any step.
         """
         return min(self._min_sep, self._cs.min_sep)
 

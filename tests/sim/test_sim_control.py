@@ -153,3 +153,35 @@ def test_bad_mode_and_shapes_raise():
         ctrl.command(np.zeros((2, 2)), z, z, np.array([0, 7]), np.zeros((2, 2)), z)
     with pytest.raises(ConfigError, match="positions"):
         ctrl.command(np.zeros((3, 2)), z, z, np.array([0, 0]), np.zeros((2, 2)), z)
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [
+        {"control_rate": 5.0},
+        {"control_rate": 20.0},
+        {"control_rate": 50.0, "physics_substeps": 2},
+        {"speed_kp": 2.0, "heading_kp": 3.0},
+        {"speed_kp": 40.0, "speed_ki": 5.0, "speed_kd": 0.1},
+        {"max_speed": 1.0, "max_acceleration": 1.0, "max_deceleration": 0.5},
+        {"max_angular_acceleration": 2.0},
+    ],
+    ids=str,
+)
+def test_moves_finish_on_target_for_other_rates_and_gains(changes):
+    robot = ROBOT.replace(**changes)
+    world, ctrl = _one(robot)
+    target = [[3.5, 2.5]]
+    xs = []
+    t, _, _, _ = _run(
+        world, ctrl, DRIVE, target, 0.0,
+        lambda w, tg, a: xs.append(w.positions[0, 0]) or ctrl.at_target(w.positions, w.speeds, tg)[0],
+        max_steps=3000,
+    )  # fmt: skip
+    assert max(xs) <= 3.5 + robot.position_tolerance  # no overshoot past the target
+    if changes.get("speed_kp", 10.0) >= 10.0:
+        assert abs(t - robot.move_time(3)) <= 0.05 * robot.move_time(3)
+    world, ctrl = _one(robot)
+    t, _, _, _ = _run(world, ctrl, TURN, [[0, 0]], math.pi / 2, _turned(ctrl), max_steps=3000)
+    if changes.get("heading_kp", 10.0) >= 10.0:
+        assert abs(t - robot.turn_time(math.pi / 2)) <= 0.05 * robot.turn_time(math.pi / 2)

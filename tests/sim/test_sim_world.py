@@ -177,3 +177,25 @@ def test_empty_world_steps():
     world.reset(np.zeros((0, 2)), np.zeros(0))
     world.step(np.zeros(0), np.zeros(0))
     assert world.num_robots == 0 and world.time == pytest.approx(0.1)
+
+
+def test_min_separation_tracks_brute_force_while_moving():
+    rng = np.random.default_rng(11)
+    grid = GridMap(np.ones((12, 12), dtype=bool))
+    n = 60
+    cells = rng.choice(144, n, replace=False)
+    pos = np.column_stack([cells % 12, cells // 12]) + 0.5
+    world = World(grid, ROBOT)
+    world.reset(pos, rng.uniform(-math.pi, math.pi, n))
+    running = math.inf
+    rebuilt = 0
+    for _ in range(150):
+        world.step(rng.uniform(0, 0.5, n), rng.uniform(-0.5, 0.5, n))
+        p = world.positions
+        d = np.hypot(*(p[:, None, :] - p[None, :, :]).transpose(2, 0, 1))
+        d[np.diag_indices(n)] = np.inf
+        running = min(running, d.min())
+        rebuilt += world._ref_pos is p
+        if running < world.separation_horizon:
+            assert world.min_separation == pytest.approx(running, abs=1e-9)
+    assert 5 < rebuilt < 150  # the neighbour list is rebuilt now and then, not every step
