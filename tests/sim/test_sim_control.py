@@ -173,11 +173,12 @@ def test_moves_finish_on_target_for_other_rates_and_gains(changes):
     world, ctrl = _one(robot)
     target = [[3.5, 2.5]]
     xs = []
-    t, _, _, _ = _run(
-        world, ctrl, DRIVE, target, 0.0,
-        lambda w, tg, a: xs.append(w.positions[0, 0]) or ctrl.at_target(w.positions, w.speeds, tg)[0],
-        max_steps=3000,
-    )  # fmt: skip
+
+    def arrived(w, tg, a):
+        xs.append(w.positions[0, 0])
+        return ctrl.at_target(w.positions, w.speeds, tg)[0]
+
+    t, _, _, _ = _run(world, ctrl, DRIVE, target, 0.0, arrived, max_steps=3000)
     assert max(xs) <= 3.5 + robot.position_tolerance  # no overshoot past the target
     if changes.get("speed_kp", 10.0) >= 10.0:
         assert abs(t - robot.move_time(3)) <= 0.05 * robot.move_time(3)
