@@ -199,3 +199,54 @@ def test_min_separation_tracks_brute_force_while_moving():
         if running < world.separation_horizon:
             assert world.min_separation == pytest.approx(running, abs=1e-9)
     assert 5 < rebuilt < 150  # the neighbour list is rebuilt now and then, not every step
+
+
+def test_same_commands_same_result():
+    def run():
+        world = World(OPEN, ROBOT)
+        world.reset(np.array([[1.5, 2.5], [4.5, 2.6], [3.0, 4.5]]), np.array([0.0, math.pi, -1.0]))
+        rng = np.random.default_rng(2)
+        for _ in range(120):
+            world.step(rng.uniform(0, 0.5, 3), rng.uniform(-0.3, 0.3, 3))
+        return world.positions.copy(), world.contacts, world.wall_contacts, world.min_separation
+
+    a, b = run(), run()
+    assert np.array_equal(a[0], b[0]) and a[1:] == b[1:]
+
+
+def test_touching_counts_current_contacts():
+    world = World(OPEN, ROBOT)
+    world.reset(np.array([[1.5, 2.5], [2.5, 2.5]]), np.array([0.0, 0.0]))
+    for _ in range(30):  # the rear robot catches up with the one ahead, which stays put
+        world.step(np.array([0.5, 0.0]), np.zeros(2))
+    assert world.contacts == 1 and world.touching == 1
+    for _ in range(60):  # it turns around and leaves
+        world.step(np.array([0.0, 0.0]), np.array([ROBOT.max_angular_speed, 0.0]))
+    assert abs(world.angles[0]) > 3.0
+    for _ in range(20):
+        world.step(np.array([0.5, 0.0]), np.zeros(2))
+    assert world.touching == 0 and world.contacts == 1
+    assert world.positions[1].tolist() == pytest.approx([2.5, 2.5], abs=0.01)  # not shoved
+
+
+def test_corner_blocks_diagonal_drive():
+    grid = GridMap.from_ascii("@@@\n@..\n@..")
+    world = World(grid, ROBOT)
+    world.reset(np.array([[2.5, 2.5]]), np.array([-3 * math.pi / 4]))  # towards the corner
+    for _ in range(100):
+        world.step(np.full(1, 0.5), np.zeros(1))
+    x, y = world.positions[0]
+    assert world.wall_contacts >= 1
+    assert x >= 1.0 + ROBOT.radius - 0.01 and y >= 1.0 + ROBOT.radius - 0.01
+
+
+def test_disturbance_into_a_wall_is_blocked_and_counted():
+    grid = GridMap.from_ascii("@@@\n...\n...")
+    world = World(grid, ROBOT)
+    world.reset(np.array([[1.5, 1.5]]), np.array([0.0]))
+    for _ in range(60):
+        world.apply_disturbance(velocity=np.array([[0.0, -0.5]]))  # pushed north, into the wall
+        world.step(np.zeros(1), np.zeros(1))
+    assert world.wall_contacts == 1
+    assert world.positions[0, 1] >= 1.0 + ROBOT.radius - 0.01
+    assert world.speeds[0] == 0.0  # disturbances are not commanded speed
