@@ -80,6 +80,7 @@ class ActionArrays:
     moves: np.ndarray  # [N] cell-to-cell moves per robot
     wait_time: np.ndarray  # [N] planned waiting before each robot's final arrival
     costs: np.ndarray  # [N] plan cost of each robot
+    final_loc: np.ndarray  # [N] location id of each robot's final cell
 
 
 @dataclass
@@ -269,4 +270,5 @@ def plan_actions(plan: Plan, instance: Instance, split_moves: bool = True) -> Ac
         moves=np.bincount(step_robot, weights=is_move, minlength=n).astype(np.int64, copy=False),
         wait_time=wait_time.astype(np.float64, copy=False),
         costs=costs.astype(np.float64, copy=False),
+        final_loc=(w.y[last] * width + w.x[last]).astype(np.int64, copy=False),
     )

@@ -24,9 +24,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from mapf_gym.adg.actions import ActionArrays, plan_actions
+from mapf_gym.adg.actions import MOVE, ActionArrays, plan_actions
 from mapf_gym.adg.graph import ADG
-from mapf_gym.errors import ADGCycleError
+from mapf_gym.errors import ADGCycleError, InvalidPlanError
 from mapf_gym.maps.instance import Instance
 from mapf_gym.plan.types import Plan
 
@@ -258,6 +258,49 @@ def _kahn_levels(acts: ActionArrays, src: np.ndarray, dst: np.ndarray) -> np.nda
     return level
 
 
+def _check_final_stays(acts: ActionArrays, width: int) -> None:
+    """Reject plans in which a robot is on a cell after another robot finished there.
+
+    A robot occupies its final cell from the planned time of its last move into it (from the
+    start when it never leaves it) to the end. Another robot's departure from that cell must
+    be planned no later (the dense rule then orders it first), and its moves into it earlier;
+    otherwise no dependency can keep them apart in execution. Valid plans never fail this.
+
+    Raises:
+        InvalidPlanError: naming both robots, the cell and the times.
+    """
+    n = len(acts.final_loc)
+    if n < 2 or len(acts.robot) == 0:
+        return
+    fin = acts.final_loc
+    moving = (acts.kind == MOVE) & (acts.start_loc != acts.end_loc)
+    into = np.flatnonzero(moving & (acts.end_loc == fin[acts.robot]))
+    stay = np.full(n, -np.inf)
+    np.maximum.at(stay, acts.robot[into], acts.planned_time[into])
+    owner = np.full(int(max(fin.max(), acts.end_loc.max(), acts.start_loc.max())) + 1, -1)
+    owner[fin] = np.arange(n)
+    t = acts.planned_time
+    errors = []
+    for what, loc, late in (("moves into", acts.end_loc, moving), ("leaves", acts.start_loc, None)):
+        who = owner[loc]
+        cand = (who >= 0) & (who != acts.robot)
+        if late is not None:
+            cand &= late
+        bad = np.flatnonzero(cand)
+        limit = stay[who[bad]]
+        bad = bad[t[bad] >= limit] if late is not None else bad[t[bad] > limit]
+        for q in bad[:5].tolist():
+            i, j = int(who[q]), int(acts.robot[q])
+            cell = (int(fin[i]) % width, int(fin[i]) // width)
+            since = "the start" if np.isinf(stay[i]) else f"time {stay[i]:g}"
+            errors.append(
+                f"robot {j} {what} cell {cell} at time {t[q]:g}, where robot {i} has finished "
+                f"(from {since}) and stays"
+            )
+    if errors:
+        raise InvalidPlanError(errors)
+
+
 def describe_action(acts: ActionArrays | ADG, g: int) -> str:
     """Describe global action ``g``: robot, local index, kind, positions (m), planned time."""
     r = int(acts.robot[g])
@@ -309,7 +352,8 @@ def build_adg(plan: Plan, instance: Instance, *, split_moves: bool = True) -> AD
 
     Raises:
         InvalidPlanError: the plan does not fit the instance (see
-            :func:`mapf_gym.adg.actions.plan_actions`).
+            :func:`mapf_gym.adg.actions.plan_actions`), or a robot moves into a cell where
+            another has finished and stays.
         ADGCycleError: the dependencies have a cycle (robots and actions named).
 
     >>> from mapf_gym.maps import GridMap, Instance
@@ -320,6 +364,7 @@ def build_adg(plan: Plan, instance: Instance, *, split_moves: bool = True) -> AD
     (4, 1, 1)
     """
     acts = plan_actions(plan, instance, split_moves=split_moves)
+    _check_final_stays(acts, instance.grid.width)
     rank, num_ranks = time_ranks(acts.planned_time)
     idx = _Index(acts, rank, num_ranks)
     level = equal_time_levels(acts, idx, rank)

@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from mapf_gym.adg.actions import TURN
+from mapf_gym.adg.build import _argsort_stable
 from mapf_gym.robot import RobotModel
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -54,24 +55,36 @@ def _conflict_pairs(adg: ADG) -> int:
     n, a = adg.num_robots, adg.num_actions
     if a == 0 or n < 2:
         return 0
-    d = _first_per_group(adg.start_loc, adg.robot, adg.planned_time, n, last=False)
-    r = _first_per_group(adg.end_loc, adg.robot, adg.planned_time, n, last=True)
+    d = _visits(adg, adg.start_loc, last=False)
+    r = _visits(adg, adg.end_loc, last=True)
     return int(conflict_pair_count(n, *d, *r))
 
 
-def _first_per_group(loc, robot, time, n, last):
-    """Per (location, robot): the earliest (or latest) time; sorted by (location, time)."""
-    key = loc * n + robot
-    order = np.argsort(key, kind="stable")  # within a group: robot order = time order
+def _visits(adg: ADG, loc: np.ndarray, last: bool):
+    """Per (location, robot): the earliest (or latest) planned time there.
+
+    Returns (location, robot, time) arrays sorted by (location, time).
+    """
+    n = adg.num_robots
+    key = loc * n + adg.robot
+    order = _argsort_stable(key)  # within a group: action order = time order
     key_s = key[order]
-    if last:
-        pick = np.flatnonzero(np.r_[key_s[1:] != key_s[:-1], True])
-    else:
-        pick = np.flatnonzero(np.r_[True, key_s[1:] != key_s[:-1]])
+    change = key_s[1:] != key_s[:-1]
+    pick = np.flatnonzero(np.r_[change, True] if last else np.r_[True, change])
     g = order[pick]
-    by_time = np.lexsort((time[g], loc[g]))
-    g = g[by_time]
-    return loc[g], robot[g], time[g].astype(np.float64)
+    g = g[np.argsort(loc[g] * (int(adg.time_rank.max()) + 1) + adg.time_rank[g])]
+    return loc[g], adg.robot[g], adg.planned_time[g]
+
+
+def _shared_locations(adg: ADG) -> int:
+    """Locations that two or more robots depart from or arrive at."""
+    n = max(adg.num_robots, 1)
+    keys = np.sort(np.concatenate([adg.start_loc * n + adg.robot, adg.end_loc * n + adg.robot]))
+    if len(keys) == 0:
+        return 0
+    distinct = keys[np.r_[True, keys[1:] != keys[:-1]]] // n  # one entry per (location, robot)
+    runs = np.flatnonzero(np.r_[True, distinct[1:] != distinct[:-1], True])
+    return int(np.count_nonzero(np.diff(runs) >= 2))
 
 
 def adg_features(adg: ADG, robot_model: RobotModel | None = None) -> dict[str, float | int]:
@@ -103,8 +116,6 @@ def adg_features(adg: ADG, robot_model: RobotModel | None = None) -> dict[str, f
     has = np.diff(adg.offsets) > 0
     robot_finish = np.where(has, finish[np.maximum(ends, 0)] if a else 0.0, 0.0)
     own = np.bincount(adg.robot, weights=dur, minlength=n) if a else np.zeros(n)
-    pairs = np.unique(adg.start_loc * max(n, 1) + adg.robot)
-    shared = int(np.count_nonzero(np.bincount(pairs // max(n, 1)) >= 2)) if a else 0
     cp_mean = float(robot_finish.mean()) if n else 0.0
     own_mean = float(own.mean()) if n else 0.0
     out: dict[str, float | int] = {
@@ -120,7 +131,7 @@ def adg_features(adg: ADG, robot_model: RobotModel | None = None) -> dict[str, f
         "type2_edges_dense": adg.num_type2_dense,
         "conflict_pairs": _conflict_pairs(adg),
         "dependent_robots": int(len(np.unique(adg.robot[adg.type2_dst]))),
-        "shared_locations": shared,
+        "shared_locations": _shared_locations(adg),
         "critical_path": float(finish.max()) if a else 0.0,
         "critical_path_actions": int(hops.max()) if a else 0,
         "critical_path_mean": cp_mean,

@@ -105,3 +105,39 @@ def test_empty_plan():
     f = adg.features()
     assert f["robots"] == 0 and f["type2_edges_dense"] == 0 and f["critical_path"] == 0
     assert adg.to_networkx().number_of_nodes() == 0
+
+
+def test_arrival_at_a_finished_robots_goal_is_rejected():
+    # r0 reaches its goal (2,0) at t=2 and stays; r1 then drives through (2,0) at t=3.
+    # (full validation reports these too; build_adg alone must not let them through)
+    grid = GridMap.from_ascii("....\n....")
+    inst = Instance(grid, [(0, 0), (2, 1)], [(2, 0), (3, 0)], [1, 0])
+    plan = Plan(
+        (
+            RobotPath.from_cells([(0, 0), (1, 0), (2, 0)]),
+            RobotPath([(2, 1), (2, 1), (2, 0), (3, 0)], [0, 2, 3, 4]),
+        )
+    )
+    with pytest.raises(
+        InvalidPlanError,
+        match=r"robot 1 moves into cell \(2, 0\) at time 2, "
+        r"where robot 0 has finished \(from time 1\) and stays",
+    ):
+        build_adg(plan, inst)
+    late = Plan((plan.paths[0], RobotPath([(2, 1), (2, 0), (3, 0)], [0, 3, 4])))
+    with pytest.raises(InvalidPlanError, match=r"robot 1 leaves cell \(2, 0\) at time 3"):
+        build_adg(late, inst)  # r1 got there first (t=0) but is still there at t=3
+    # a robot that never moves occupies its cell from the start
+    still = Plan(
+        (
+            RobotPath.from_cells([(0, 0), (0, 0)]),
+            RobotPath.from_cells([(2, 1), (1, 1), (0, 1), (0, 0), (1, 0)]),
+        )
+    )
+    inst2 = Instance(grid, [(0, 0), (2, 1)], [(0, 0), (1, 0)], [1, 3])
+    with pytest.raises(
+        InvalidPlanError,
+        match=r"robot 1 moves into cell \(0, 0\) at time 2, where robot 0 has finished "
+        r"\(from the start\)",
+    ):
+        build_adg(still, inst2)
