@@ -17,7 +17,7 @@ from mapf_gym.cli.common import report_error
 from mapf_gym.errors import MAPFGymError
 
 #: Subcommand modules, in the order ``mapf-gym --help`` lists them.
-COMMANDS: tuple[str, ...] = ("validate", "data", "adg", "execute", "run")
+COMMANDS: tuple[str, ...] = ("validate", "data", "adg", "execute", "run", "plan")
 
 
 def build_parser() -> argparse.ArgumentParser:

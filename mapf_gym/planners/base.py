@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import time
 from abc import ABC
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -137,6 +137,7 @@ class Planner(ABC):  # noqa: B024 - hooks have defaults; subclasses override one
         k: float = 0,
         time_limit: float = 60.0,
         seed: int = 0,
+        callback: Callable[[PlanResult], None] | None = None,
     ) -> PlanResult:
         """Plan for ``instance``.
 
@@ -147,6 +148,8 @@ class Planner(ABC):  # noqa: B024 - hooks have defaults; subclasses override one
             k: robustness, used when ``model`` is a name.
             time_limit: wall-clock seconds (> 0).
             seed: seed of every random choice (same seed, same plan).
+            callback: called with each improving result of an anytime planner (e.g. to
+                print progress); ignored by other planners.
 
         Returns:
             The final :class:`PlanResult` (for anytime planners: the best plan found).
@@ -162,6 +165,8 @@ class Planner(ABC):  # noqa: B024 - hooks have defaults; subclasses override one
             except StopIteration as stop:
                 final = stop.value if stop.value is not None else last
                 break
+            if callback is not None and last.solved:
+                callback(last)
         if final is None:
             raise RuntimeError(f"planner {self.name!r} returned no result")
         return final
@@ -210,7 +215,9 @@ class Planner(ABC):  # noqa: B024 - hooks have defaults; subclasses override one
             raise ConfigError(f"time_limit must be > 0 seconds, got {time_limit}")
         if int(seed) != seed:
             raise ConfigError(f"seed must be an integer, got {seed!r}")
-        return resolve_model(model, k), Timer(time_limit)
+        model_obj = resolve_model(model, k)
+        model_obj.warm_up()  # one-time kernel loading is not charged to the time limit
+        return model_obj, Timer(time_limit)
 
     def result(
         self,

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from mapf_gym.errors import ConfigError
+from mapf_gym.maps.grid import GridMap
 from mapf_gym.maps.instance import Instance
 from mapf_gym.plan.types import Plan, RobotPath
 from mapf_gym.planners.conflicts import Conflict, ConflictIndex, find_conflicts
@@ -66,6 +67,10 @@ class MAPFModel(ABC):
         ``time``); grid models return a vectorised :class:`ConflictIndex`.
         """
         return PairwiseConflictIndex(self, instance.num_robots)
+
+    def warm_up(self) -> None:
+        """Load compiled kernels once per process (called before a planner's clock starts)."""
+        return None
 
     def conflicting_agents(
         self, paths: Sequence[Any], agent: int, candidates: Sequence[int] | None = None
@@ -123,6 +128,9 @@ class PairwiseConflictIndex:
         return np.asarray(robots, dtype=np.int64), np.asarray(times)
 
 
+_WARM = False
+
+
 class GridModel(MAPFModel):
     """Common base of the unit-time grid models (shared low level, cell conflicts).
 
@@ -141,6 +149,25 @@ class GridModel(MAPFModel):
     def solver(self, instance: Instance) -> GridSolver:
         """A :class:`GridSolver` (numba space-time A*) for ``instance``."""
         return GridSolver(instance, k=self.k, headings=self.headings)
+
+    def warm_up(self) -> None:
+        """Run every numba kernel once on a tiny instance (loads them from numba's cache)."""
+        global _WARM
+        if _WARM:
+            return
+        _WARM = True
+        grid = GridMap.from_ascii("...")
+        inst = Instance(grid, [[0, 0], [2, 0]], [[2, 0], [0, 0]])
+        for headings in (1, 4):
+            solver = GridSolver(inst, k=0, headings=headings)
+            table = solver.new_table()
+            path = solver.plan(0, table).path
+            table.reserve(path)
+            solver.plan(1, table)
+            index = ConflictIndex(2, 0, np.array([2, 0]))
+            index.update(0, path)
+            index.conflicting(0)
+            find_conflicts([path.cells, path.cells[::-1].copy()])
 
     def find_conflicts(self, paths: Sequence[Any], first_only: bool = False) -> list[Conflict]:
         """Vertex / k-robust / target / edge conflicts between :class:`GridPath` objects."""

@@ -171,7 +171,9 @@ class PriorityBasedSearch(Planner):
         """Search for a conflict-free plan until the time limit."""
         solver = model.solver(instance)
         n = instance.num_robots
-        bad = unreachable_robot(solver, n)
+        bad = unreachable_robot(solver, n, timer)
+        if bad == -1:
+            return self.result("timeout", timer, model, seed, stats=solver.stats())
         if bad is not None:
             stats = {**solver.stats(), "unreachable_robot": bad}
             return self.result("infeasible", timer, model, seed, stats=stats)
@@ -189,6 +191,8 @@ class PriorityBasedSearch(Planner):
                 return self.result("timeout", timer, model, seed, stats=stats())
             root.paths[i] = out.path
             root.cost += out.path.cost
+        if timer.expired():
+            return self.result("timeout", timer, model, seed, stats=stats())
         search.index.sync(root.paths)
         for c in model.find_conflicts(root.paths):
             a, b = min(c.a, c.b), max(c.a, c.b)

@@ -50,9 +50,16 @@ def priority_order(
     return np.lexsort((np.arange(num_robots), key))
 
 
-def unreachable_robot(solver: SingleAgentSolver, num_robots: int) -> int | None:
-    """The first robot whose goal cannot be reached from its start at all, or ``None``."""
+def unreachable_robot(
+    solver: SingleAgentSolver, num_robots: int, timer: Timer | None = None
+) -> int | None:
+    """The first robot whose goal cannot be reached from its start at all, or ``None``.
+
+    Returns -1 when ``timer`` expires before every robot was checked.
+    """
     for i in range(num_robots):
+        if timer is not None and i % 16 == 0 and timer.expired():
+            return -1
         if not np.isfinite(solver.shortest_cost(i)):
             return i
     return None
@@ -118,7 +125,9 @@ class PrioritizedPlanning(Planner):
         """Plan every robot in one priority order."""
         solver = model.solver(instance)
         n = instance.num_robots
-        bad = unreachable_robot(solver, n)
+        bad = unreachable_robot(solver, n, timer)
+        if bad == -1:
+            return self.result("timeout", timer, model, seed, stats=solver.stats())
         if bad is not None:
             stats = {**solver.stats(), "unreachable_robot": bad}
             return self.result("infeasible", timer, model, seed, stats=stats)
@@ -157,7 +166,9 @@ class PrioritizedPlanningRestarts(Planner):
         """Yield each improving plan; return the best one (or the failure) at the end."""
         solver = model.solver(instance)
         n = instance.num_robots
-        bad = unreachable_robot(solver, n)
+        bad = unreachable_robot(solver, n, timer)
+        if bad == -1:
+            return self.result("timeout", timer, model, seed, stats=solver.stats())
         if bad is not None:
             stats = {**solver.stats(), "unreachable_robot": bad}
             return self.result("infeasible", timer, model, seed, stats=stats)

@@ -375,7 +375,7 @@ class GridSolver(SingleAgentSolver):
         goal_last = table.goal_last(goal)
         if goal_last >= NEVER:
             return SearchOutcome(None, INFEASIBLE, 0)
-        t_static = table.static_time()
+        t_static = max(table.static_time(), self.k + 1)  # the start rule lasts until k
         nst = len(self.nbr) * self.headings
         self._buffers(nst * (t_static + 1))
         hard, soft = table.hard, table.soft

@@ -1,0 +1,173 @@
+"""``mapf-gym plan``: run a planner on a map and scenario.
+
+``mapf-gym plan --map M [--scen S] [--agents N] [--planner pbs] [--model rotation] [--k 1]
+[--time-limit 60] [--seed N] [--option KEY=VALUE ...] [--out FILE] [--json] [--quiet]``
+
+``--map`` / ``--scen`` are files or benchmark names (see ``mapf_gym.maps.benchmarks``).
+``--out`` writes the plan: ``.json`` keeps everything (headings, continuous times); any other
+suffix writes the ``Agent i:(x,y,t)->`` text format (headings are dropped there). A progress
+line goes to stderr (elapsed time; best sum of costs for anytime planners) unless ``--quiet``.
+Exit code 0 when solved, 1 when not solved (timeout, infeasible, failed), 2 for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+from mapf_gym.cli.common import EXIT_INVALID, EXIT_OK, add_json_flag, emit
+from mapf_gym.errors import ConfigError
+from mapf_gym.maps.benchmarks import resolve_instance
+from mapf_gym.plan import validate
+from mapf_gym.plan.io import write_plan
+from mapf_gym.planners import PlanResult, available, get, model_names
+
+#: Seconds between progress lines of a long search.
+PROGRESS_EVERY = 5.0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``plan`` subcommand."""
+    parser = subparsers.add_parser(
+        "plan",
+        help="plan paths for a map and scenario with a MAPF planner",
+        description=(
+            "Run a MAPF planner (PP, PP with restarts, PBS, CBS, LNS) on an instance. "
+            "Exit code 0 = solved, 1 = not solved, 2 = bad input."
+        ),
+    )
+    parser.add_argument("--map", required=True, help="a .map file or a benchmark name")
+    parser.add_argument(
+        "--scen", default=None, help="a .scen file or a short name like random-1 (default)"
+    )
+    parser.add_argument("--agents", type=int, default=None, help="first N robots (default all)")
+    parser.add_argument("--planner", default="pbs", help=f"one of {', '.join(available())}")
+    parser.add_argument("--model", default="standard", help=f"one of {', '.join(model_names())}")
+    parser.add_argument("--k", type=float, default=0, help="k-robustness (default 0)")
+    parser.add_argument("--time-limit", type=float, default=60.0, help="seconds (default 60)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the planner (default 0)")
+    parser.add_argument(
+        "--option", "-O", action="append", default=[], metavar="KEY=VALUE",
+        help="planner option, e.g. -O order=shortest (repeatable)",
+    )  # fmt: skip
+    parser.add_argument("--out", type=Path, default=None, help="write the plan (.json or .txt)")
+    parser.add_argument("--data-dir", type=Path, default=None, help="benchmark data folder")
+    parser.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+    add_json_flag(parser)
+    parser.set_defaults(func=run)
+
+
+def parse_options(items: list[str]) -> dict[str, Any]:
+    """``["order=shortest", "max_restarts=5"]`` -> ``{"order": "shortest", "max_restarts": 5}``.
+
+    Values are read as int, float, ``true``/``false``/``none`` or else kept as strings.
+
+    >>> parse_options(["a=1", "b=0.5", "c=true", "d=x", "e=none"])
+    {'a': 1, 'b': 0.5, 'c': True, 'd': 'x', 'e': None}
+    """
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"planner option {item!r} is not KEY=VALUE")
+        low = text.strip().lower()
+        value: Any
+        if low in ("true", "false"):
+            value = low == "true"
+        elif low == "none":
+            value = None
+        else:
+            try:
+                value = int(text)
+            except ValueError:
+                try:
+                    value = float(text)
+                except ValueError:
+                    value = text
+        out[key.strip().replace("-", "_")] = value
+    return out
+
+
+class _Progress:
+    """Prints ``[planner] elapsed s, best soc`` to stderr every few seconds and on improvements."""
+
+    def __init__(self, name: str, enabled: bool):
+        self.name = name
+        self.enabled = enabled
+        self.start = time.perf_counter()
+        self.best: float | None = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._loop, daemon=True)
+
+    def line(self, note: str = "") -> None:
+        if not self.enabled:
+            return
+        best = "-" if self.best is None else f"{self.best:g}"
+        elapsed = time.perf_counter() - self.start
+        print(f"[{self.name}] {elapsed:7.1f} s  best soc {best}{note}", file=sys.stderr)
+
+    def improved(self, result: PlanResult) -> None:
+        self.best = result.soc
+        self.line("  (improved)")
+
+    def _loop(self) -> None:
+        while not self._stop.wait(PROGRESS_EVERY):
+            self.line()
+
+    def __enter__(self) -> _Progress:
+        if self.enabled:
+            self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the ``plan`` subcommand; returns the exit code."""
+    if args.agents is not None and args.agents < 1:
+        raise ConfigError(f"--agents must be >= 1, got {args.agents}")
+    if args.k < 0:
+        raise ConfigError(f"--k must be >= 0, got {args.k}")
+    if args.model in ("standard", "rotation") and int(args.k) != args.k:
+        raise ConfigError(f"--k must be a whole number of timesteps for {args.model}")
+    k = int(args.k) if float(args.k).is_integer() else float(args.k)
+    planner = get(args.planner, **parse_options(args.option))
+    instance = resolve_instance(args.map, args.scen, args.agents, args.data_dir)
+    with _Progress(args.planner, not args.quiet) as progress:
+        result = planner.solve(
+            instance, model=args.model, k=k, time_limit=args.time_limit, seed=args.seed,
+            callback=progress.improved,
+        )  # fmt: skip
+    out = result.to_dict()
+    out.update(agents=instance.num_robots, instance=instance.name, out=None, valid=None)
+    if result.plan is not None:
+        out["valid"] = validate(result.plan, instance, k=k).valid
+        if args.out is not None:
+            write_plan(result.plan, args.out, drop_headings=True)
+            out["out"] = str(args.out)
+    emit(args, out, _text(out))
+    return EXIT_OK if result.solved else EXIT_INVALID
+
+
+def _text(out: dict[str, Any]) -> str:
+    lines = [
+        f"instance: {out['instance']} ({out['agents']} robots)",
+        f"planner: {out['planner']}, model {out['model']}, k {out['k']}, seed {out['seed']}",
+        f"status: {out['status']}",
+        f"runtime: {out['runtime']:.3f} s",
+    ]
+    if out["soc"] is not None:
+        lines += [f"sum of costs: {out['soc']:g}", f"makespan: {out['makespan']:g}"]
+        lines.append(f"valid: {'yes' if out['valid'] else 'NO'}")
+    if out["out"]:
+        lines.append(f"plan written to {out['out']}")
+    shown = ("low_level_calls", "expanded", "high_level_nodes", "restarts")
+    stats = ", ".join(f"{key} {out[key]}" for key in shown if key in out)
+    if stats:
+        lines.append(f"stats: {stats}")
+    return "\n".join(lines)
