@@ -178,8 +178,26 @@ def neighbour_pairs(pos, reach, nbx, nby, head, nxt, pairs):  # pragma: no cover
     return count, math.sqrt(best)
 
 
+@njit(cache=True, inline="always")
+def _row_of(body, sorted_ids, rows):  # pragma: no cover - compiled
+    """Record row of the body with id ``body`` (binary search), -1 if not a robot."""
+    lo = 0
+    hi = sorted_ids.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if sorted_ids[mid] < body:
+            lo = mid + 1
+        else:
+            hi = mid
+    if lo < sorted_ids.shape[0] and sorted_ids[lo] == body:
+        return rows[lo]
+    return -1
+
+
 @njit(cache=True)
-def block_contacts(rec, vel_off, arb_int, arb_float, sorted_ids, rows, passes):  # pragma: no cover
+def block_contacts(  # pragma: no cover - compiled
+    rec, vel_off, arb_int, int_cols, arb_float, nrm_off, sorted_ids, rows, passes
+):
     """Remove velocity components that drive bodies into the obstacles they touch.
 
     pymunk integrates positions *before* it solves contacts, so a velocity set from outside
@@ -191,24 +209,32 @@ def block_contacts(rec, vel_off, arb_int, arb_float, sorted_ids, rows, passes): 
     Args:
         rec: ``[bodies, stride]`` batch records of the velocities about to be set (in place).
         vel_off: column of the velocity (x, y) in ``rec``.
-        arb_int: ``[K, 3]`` arbiter ints: body A id, body B id, contact count.
-        arb_float: ``[K, 2]`` arbiter floats: contact normal (x, y), pointing from A to B.
+        arb_int: ``[K, stride]`` arbiter ints.
+        int_cols: columns of body A id, body B id and contact count in ``arb_int``.
+        arb_float: ``[K, stride]`` arbiter floats.
+        nrm_off: column of the contact normal (x, y), pointing from A to B, in ``arb_float``.
         sorted_ids: ``[bodies]`` native body ids, sorted.
-        rows: ``[bodies]`` native record row of each id in ``sorted_ids``; -1 for static.
+        rows: ``[bodies]`` record row of each id in ``sorted_ids``; -1 for non-robots.
         passes: number of sweeps.
     """
+    k_n = arb_int.shape[0]
+    row_a = np.empty(k_n, dtype=np.int64)
+    row_b = np.empty(k_n, dtype=np.int64)
+    for k in range(k_n):
+        if arb_int[k, int_cols[2]] == 0:
+            row_a[k] = -1
+            row_b[k] = -1
+        else:
+            row_a[k] = _row_of(arb_int[k, int_cols[0]], sorted_ids, rows)
+            row_b[k] = _row_of(arb_int[k, int_cols[1]], sorted_ids, rows)
     for _ in range(passes):
-        for k in range(arb_int.shape[0]):
-            if arb_int[k, 2] == 0:
-                continue
-            nx = arb_float[k, 0]
-            ny = arb_float[k, 1]
+        for k in range(k_n):
+            nx = arb_float[k, nrm_off]
+            ny = arb_float[k, nrm_off + 1]
             for side in range(2):
-                body = arb_int[k, side]
-                j = np.searchsorted(sorted_ids, body)
-                if j >= sorted_ids.shape[0] or sorted_ids[j] != body or rows[j] < 0:
+                r = row_a[k] if side == 0 else row_b[k]
+                if r < 0:
                     continue
-                r = rows[j]
                 sx = nx if side == 0 else -nx  # direction from this body to the other
                 sy = ny if side == 0 else -ny
                 into = rec[r, vel_off] * sx + rec[r, vel_off + 1] * sy

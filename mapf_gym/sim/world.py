@@ -42,7 +42,9 @@ _GET_FIELDS = pb.BodyFields.ANGLE | pb.BodyFields.POSITION
 _ARB = pb.ArbiterFields
 _ARB_FIELDS = _ARB.BODY_A_ID | _ARB.BODY_B_ID | _ARB.NORMAL | _ARB.CONTACT_COUNT
 _ARB_LAYOUT = pb.get_arbiter_layout(_ARB_FIELDS)
-_ARB_INT_COLS = [_ARB_LAYOUT[f][0] for f in (_ARB.BODY_A_ID, _ARB.BODY_B_ID, _ARB.CONTACT_COUNT)]
+_ARB_INT_COLS = np.array(
+    [_ARB_LAYOUT[f][0] for f in (_ARB.BODY_A_ID, _ARB.BODY_B_ID, _ARB.CONTACT_COUNT)]
+)
 _ARB_FLOAT_COLS = [_ARB_LAYOUT[_ARB.NORMAL][0], _ARB_LAYOUT[_ARB.NORMAL][0] + 1]
 
 
@@ -273,7 +275,7 @@ class World:
         """
         buf = pb.Buffer()
         pb.get_space_bodies(self.space, pb.BodyFields.BODY_ID, buf)
-        native = np.frombuffer(buf.int_buf(), dtype=np.uintp).astype(np.uint64)
+        native = np.frombuffer(buf.int_buf(), dtype=np.uintp).copy()
         self._n_native = len(native)  # the robots plus the static body of the walls
         row = {int(body_id): k for k, body_id in enumerate(native.tolist())}
         order = np.array([row[b.id] for b in bodies], dtype=np.int64)
@@ -442,16 +444,15 @@ class World:
         buf = self._arb_buf
         buf.clear()
         pb.get_space_arbiters(self.space, _ARB_FIELDS, buf)
-        ints = np.frombuffer(buf.int_buf(), dtype=np.uintp).astype(np.uint64)
-        floats = np.frombuffer(buf.float_buf(), dtype=np.float64)
-        k = len(ints) // max(_ARB_LAYOUT.int_stride, 1)
+        ints = np.frombuffer(buf.int_buf(), dtype=np.uintp)
+        k = len(ints) // _ARB_LAYOUT.int_stride
         if k == 0:
             return
-        arb_int = ints.reshape(k, _ARB_LAYOUT.int_stride)[:, _ARB_INT_COLS]
-        arb_float = floats.reshape(k, _ARB_LAYOUT.float_stride)[:, _ARB_FLOAT_COLS]
+        ints = ints.reshape(k, _ARB_LAYOUT.int_stride)
+        floats = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(k, -1)
         kernels.block_contacts(
-            self._set_rec, self._set_vel, np.ascontiguousarray(arb_int),
-            np.ascontiguousarray(arb_float), self._sorted_ids, self._id_rows, 2,
+            self._set_rec, self._set_vel, ints, _ARB_INT_COLS, floats, _ARB_FLOAT_COLS[0],
+            self._sorted_ids, self._id_rows, 2,
         )  # fmt: skip
 
     def _read_state(self, v_out: np.ndarray, w_out: np.ndarray) -> None:
