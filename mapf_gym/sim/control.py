@@ -303,8 +303,8 @@ class MotionController:
         it can stop rotating (with the angular acceleration limit ``alpha``) without leaving the
         tolerance. With the default ``alpha = inf`` this is just ``|error| <= tolerance``.
         """
-        a = np.asarray(angles, dtype=np.float64)
-        err = np.abs(np.angle(np.exp(1j * (np.asarray(target_angle) - a))))
+        diff = np.asarray(target_angle, dtype=np.float64) - np.asarray(angles, dtype=np.float64)
+        err = np.abs(np.remainder(diff + math.pi, 2.0 * math.pi) - math.pi)
         alpha = self.robot.max_angular_acceleration
         if math.isfinite(alpha):
             w = np.asarray(angular_speeds, dtype=np.float64)

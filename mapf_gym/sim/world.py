@@ -10,11 +10,18 @@ Physics: each robot is a dynamic pymunk disc (mass and radius from the
 few static rectangles, and the map is enclosed by a border. Every control step the World
 limits the commanded forward speed and turn rate (speed in ``[0, max_speed]``, acceleration
 and deceleration, turn rate and angular acceleration), sets each body's velocity to the
-limited command along its heading (one bulk ``pymunk.batch`` call), and lets pymunk advance
-``physics_substeps`` steps. pymunk resolves contacts, so a robot that drives into a wall or
-another robot is stopped or pushed physically; no contact is hidden: contact *begin* events
-are counted (:attr:`World.contacts`, :attr:`World.wall_contacts`). Robots never slide on
-their own; any sideways motion comes from a contact (counted) or an explicit disturbance.
+limited command along its heading (the chord direction of the step's arc, one bulk
+``pymunk.batch`` call), and lets pymunk advance ``physics_substeps`` steps.
+
+Contacts: pymunk detects them and separates overlapping shapes. Because pymunk integrates
+positions before it solves contacts, a velocity imposed every step would otherwise drive a
+body a little deeper into what it touches each step; so for every touching pair the World
+removes the component of each robot's imposed velocity that points into the other shape
+(a blocked robot stops, a robot touching a wall slides along it). No contact is hidden:
+contact *begin* events are counted (:attr:`World.contacts`, :attr:`World.wall_contacts`),
+and :attr:`World.touching` is the number of pairs in contact now. Discs have no friction, so
+contacts never turn a robot. Robots never slide on their own: any motion other than the
+commanded one comes from a contact (counted) or an explicit disturbance.
 """
 
 from __future__ import annotations
