@@ -1,0 +1,146 @@
+"""Planner benchmark: runtime and sum of costs for the first k agents of ``<map>-random-1.scen``.
+
+For each planner, model and map, runs k = step, 2 step, ... agents until the planner fails to
+solve within the time limit (or ``--max-agents``), printing one line per run and a summary with
+the largest k solved next to the reference figures of public C++ implementations (60 s limit,
+standard model; see notes/PLANNER_CONTRACT.md). Anytime planners (``lns``, ``pp-restarts``)
+report the time of their first plan and the sum of costs at the time limit.
+
+Examples::
+
+    python benchmarks/planners.py                       # quick: pp + pbs (+ cbs, lns), 5 s
+    python benchmarks/planners.py --planners pbs --maps random-64-64-10 warehouse-10-20-10-2-1 \\
+        --time-limit 60 --start 400
+    python benchmarks/planners.py --planners pbs --models rotation --k 1 --time-limit 10
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+from mapf_gym.maps import load_instance
+from mapf_gym.planners import available, get
+
+ROOT = Path(__file__).resolve().parents[1]
+#: Agent-count steps per planner (the contract: 50 for PBS and PP, 10 for CBS).
+STEPS = {"pbs": 50, "pp": 50, "pp-restarts": 50, "cbs": 10, "lns": 50}
+#: Reference (largest agents solved, runtime s) of the C++ implementations, standard model.
+REFERENCE = {
+    ("pbs", "random-64-64-10"): "600 agents in 43.8 s (fails at 650); 400 in 3.9 s",
+    ("pbs", "warehouse-10-20-10-2-1"): "400 agents in 32 s (fails at 450); 200 in 1.4 s",
+    ("cbs", "random-64-64-10"): "160 agents (0.4 s at 160)",
+    ("cbs", "warehouse-10-20-10-2-1"): "130 agents (46 s)",
+    ("lns", "random-64-64-10"): "400 agents: first plan 0.17 s, soc 16951 at 60 s (lb 16644)",
+    ("lns", "warehouse-10-20-10-2-1"): "400 agents: first 2.3 s, soc 34932 at 60 s (lb 32827)",
+}
+
+
+def data_dir(arg: str | None) -> Path:
+    """The movingai folder (maps/ and scens/)."""
+    if arg:
+        return Path(arg)
+    env = os.environ.get("MAPF_GYM_SHARED")
+    base = Path(env) if env else ROOT.parent / "shared"
+    return base / "movingai"
+
+
+def run_one(planner_name: str, inst, model: str, k: int, limit: float, seed: int) -> dict:
+    """Solve one instance; for anytime planners also record the first plan's time."""
+    planner = get(planner_name)
+    first: list[float] = []
+    t0 = time.perf_counter()
+    res = planner.solve(
+        inst,
+        model=model,
+        k=k,
+        time_limit=limit,
+        seed=seed,
+        callback=lambda r: first.append(r.elapsed) if not first else None,
+    )
+    wall = time.perf_counter() - t0
+    return {
+        "status": res.status, "runtime": res.runtime, "wall": wall, "soc": res.soc,
+        "first": first[0] if first else None, "stats": res.stats, "anytime": planner.anytime,
+    }  # fmt: skip
+
+
+def lower_bound(inst, model: str) -> float:
+    """Sum of the robots' shortest-path costs (each alone) under the model."""
+    from mapf_gym.planners import get_model
+
+    solver = get_model(model).solver(inst)
+    return float(sum(solver.shortest_cost(i) for i in range(inst.num_robots)))
+
+
+def sweep(args, planner: str, model: str, map_name: str, folder: Path) -> tuple[int, str]:
+    """Increase the agents until a failure; returns (largest solved, its summary)."""
+    scen = folder / "scens" / f"{map_name}-random-1.scen"
+    step = args.step or STEPS.get(planner, 50)
+    n, best, summary = args.start or step, 0, "-"
+    while n <= args.max_agents:
+        try:
+            inst = load_instance(folder / "maps" / f"{map_name}.map", scen, n)
+        except Exception as exc:  # scenario shorter than n agents
+            print(f"  stop at {n} agents: {exc}")
+            break
+        r = run_one(planner, inst, model, args.k, args.time_limit, args.seed)
+        lb = lower_bound(inst, model)
+        soc = "-" if r["soc"] is None else f"{r['soc']:.0f}"
+        first = "" if r["first"] is None else f" first plan {r['first']:.2f} s"
+        nodes = r["stats"].get("high_level_nodes", r["stats"].get("restarts", ""))
+        print(f"  {planner:12s} {model:9s} {map_name:24s} agents {n:4d}: {r['status']:8s} "
+              f"runtime {r['runtime']:6.2f} s (wall {r['wall']:6.2f}) soc {soc:>7s} "
+              f"lb {lb:.0f}{first} nodes {nodes} low-level {r['stats'].get('low_level_calls')}",
+              flush=True)  # fmt: skip
+        if r["soc"] is None:
+            break
+        best = n
+        summary = f"{r['runtime']:.2f} s, soc {soc} (lb {lb:.0f}){first}"
+        n += step
+    return best, summary
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark; prints one line per run and a summary."""
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    known = [name for name in ("pp", "pbs", "cbs", "lns") if name in available()]
+    p.add_argument("--planners", nargs="+", default=known, help=f"default: {' '.join(known)}")
+    p.add_argument("--models", nargs="+", default=["standard"], help="standard rotation ...")
+    p.add_argument("--maps", nargs="+", default=["random-64-64-10"])
+    p.add_argument("--k", type=int, default=0, help="k-robustness")
+    p.add_argument("--time-limit", type=float, default=5.0, help="seconds per run (default 5)")
+    p.add_argument("--start", type=int, default=None, help="first agent count (default step)")
+    p.add_argument("--step", type=int, default=None, help="agent step (default per planner)")
+    p.add_argument("--max-agents", type=int, default=1000)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--data", default=None, help="movingai folder (default ../shared/movingai)")
+    args = p.parse_args(argv)
+    folder = data_dir(args.data)
+    if not (folder / "maps").is_dir():
+        print(f"no benchmark data in {folder}", file=sys.stderr)
+        return 2
+    unknown = [name for name in args.planners if name not in available()]
+    if unknown:
+        print(f"unknown planners {unknown}; available: {available()}", file=sys.stderr)
+        return 2
+    print(f"time limit {args.time_limit} s, k {args.k}, seed {args.seed}, data {folder}")
+    rows = []
+    for map_name in args.maps:
+        for planner in args.planners:
+            for model in args.models:
+                best, summary = sweep(args, planner, model, map_name, folder)
+                rows.append((planner, model, map_name, best, summary))
+    print(f"\nlargest agent count solved within {args.time_limit} s:")
+    for planner, model, map_name, best, summary in rows:
+        ref = REFERENCE.get((planner, map_name), "") if model == "standard" else ""
+        print(f"  {planner:12s} {model:9s} {map_name:24s} {best:4d} agents ({summary})"
+              + (f"  [reference 60 s: {ref}]" if ref else ""))  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
