@@ -27,6 +27,7 @@ from mapf_gym.adg.actions import plan_actions
 from mapf_gym.adg.build import _Index, time_ranks
 from mapf_gym.maps import load_instance
 from mapf_gym.plan.io import read_plan
+from mapf_gym.robot import RobotModel
 
 WAREHOUSE = "warehouse-10-20-10-2-1-random-1-1000.paths.txt"
 
@@ -82,16 +83,22 @@ def peak_memory(fn) -> int:
     return peak
 
 
+def adg_bytes(adg) -> int:
+    """Bytes held by the ADG's numpy arrays."""
+    return sum(v.nbytes for v in vars(adg).values() if isinstance(v, np.ndarray))
+
+
 def tracker_throughput(adg) -> tuple[float, float]:
-    """Seconds per complete() and per released()+complete() over one full execution."""
+    """Wall and CPU seconds per complete(), wall per released()+complete(), one execution."""
     order = adg.topological_order()
     robots = adg.robot[order].tolist()
     local = (order - adg.offsets[adg.robot[order]]).tolist()
     tr = adg.tracker()
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     for r, a in zip(robots, local):
         tr.complete(r, a)
     t_complete = (time.perf_counter() - t) / max(adg.num_actions, 1)
+    c_complete = (time.process_time() - c) / max(adg.num_actions, 1)
     assert tr.done
     tr = adg.tracker()
     t = time.perf_counter()
@@ -100,7 +107,7 @@ def tracker_throughput(adg) -> tuple[float, float]:
             tr.complete(r, a)
     t_both = (time.perf_counter() - t) / max(adg.num_actions, 1)
     assert tr.done
-    return t_complete, t_both
+    return t_complete, c_complete, t_both
 
 
 def main() -> None:
@@ -109,6 +116,7 @@ def main() -> None:
     ap.add_argument("--shared", default=None)
     args = ap.parse_args()
     shared = shared_dir(args.shared)
+    print(f"load average: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     files = sorted((shared / "smart-plans").glob("*.paths.txt"))
     print(f"{'plan':<48} {'robots':>6} {'actions':>8} {'type2':>7} {'dense':>9} {'build ms':>9}")
     largest = None
@@ -125,6 +133,9 @@ def main() -> None:
     plan, inst = load(shared, shared / "smart-plans" / WAREHOUSE)
     sparse = best_time(lambda: build_adg(plan, inst), max(args.repeat, 5))
     dense = best_time(lambda: dense_baseline(plan, inst), args.repeat)
+    cpu = time.process_time()
+    build_adg(plan, inst)
+    cpu = time.process_time() - cpu
     adg = build_adg(plan, inst)
     a = adg.num_actions
     mem_sparse = peak_memory(lambda: build_adg(plan, inst))
@@ -133,25 +144,35 @@ def main() -> None:
         f"\n{WAREHOUSE}: {adg.num_robots} robots, {a} actions, "
         f"{adg.num_type2_edges} type-2 edges kept, {adg.num_type2_dense} dense pairs"
     )
-    print(f"  sparse build: {sparse * 1000:.1f} ms (target < 500 ms)")
     print(
-        f"  dense baseline (materialise every pair, vectorised): {dense * 1000:.1f} ms "
-        f"-> sparse is {dense / sparse:.2f}x its time"
+        f"  sparse build: {sparse * 1000:.1f} ms wall, best of {max(args.repeat, 5)} "
+        f"({cpu * 1000:.1f} ms CPU in one more run; target < 500 ms)"
     )
     print(
-        f"  peak memory sparse: {mem_sparse / 1e6:.1f} MB = {mem_sparse / a:.0f} B/action; "
-        f"dense baseline: {mem_dense / 1e6:.1f} MB = {mem_dense / a:.0f} B/action"
+        "  baseline that only materialises every dense pair (vectorised; no graph, no cycle "
+        f"check): {dense * 1000:.1f} ms; sparse build / baseline = {sparse / dense:.2f}"
+    )
+    print(
+        f"  peak memory during the build: {mem_sparse / 1e6:.1f} MB = {mem_sparse / a:.0f} "
+        f"B/action (dense baseline: {mem_dense / 1e6:.1f} MB = {mem_dense / a:.0f} B/action)"
+    )
+    small = build_adg(*load(shared, shared / "smart-plans" / WAREHOUSE.replace("1000", "100")))
+    print(
+        f"  finished ADG arrays: {adg_bytes(adg) / a:.0f} B/action here, "
+        f"{adg_bytes(small) / small.num_actions:.0f} B/action for the 100-robot plan"
     )
     t = time.perf_counter()
     adg.features()
     first = time.perf_counter() - t
-    warm = best_time(lambda: build_adg(plan, inst).features(), 1) - sparse
-    print(f"  features: first call {first * 1000:.0f} ms (numba load), then ~{warm * 1000:.0f} ms")
+    fresh = build_adg(plan, inst)
+    warm = best_time(lambda: fresh.features(robot_model=RobotModel()), args.repeat)
+    print(f"  features: first call {first * 1000:.0f} ms (numba load), then {warm * 1000:.0f} ms")
     big, name = largest
-    per, both = tracker_throughput(big)
+    per, cpu_per, both = tracker_throughput(big)
     print(
         f"\ntracker on {name} ({big.num_actions} actions): complete() {per * 1e9:.0f} ns/call "
-        f"({1 / per / 1e6:.2f} M/s); released()+complete() {both * 1e9:.0f} ns/action"
+        f"wall, {cpu_per * 1e9:.0f} ns CPU ({1 / per / 1e6:.2f} M/s wall); "
+        f"released()+complete() {both * 1e9:.0f} ns/action"
     )
 
 

@@ -109,6 +109,9 @@ class ADG:
         self.model = model
         self.continuous = model == "kinodynamic"
         self.width, self.height, self.cell_size = int(width), int(height), float(cell_size)
+        for value in vars(self).values():
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)  # shared by every tracker and executor
         self._lists: tuple[list[int], ...] | None = None
         self._features: dict[str, Any] | None = None
 

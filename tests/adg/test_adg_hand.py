@@ -192,3 +192,26 @@ def test_finished_robot_on_goal_and_passing_before_owner():
     assert tr.released(0) == range(1, 2)
     f = adg.features()
     assert f["conflict_pairs"] == 2
+
+
+def test_passing_a_location_where_one_waits():
+    # Row of 6 cells; B passes (2,0) first, A arrives there at t=1 and waits until t=3, C
+    # follows into (2,0) once A has left. W=6, H=1: cells 0..5, midpoints m(x,x+1) = 6 + x.
+    # B g0 2->8, g1 8->3 (t0), g2 3->9, g3 9->4 (t1), g4 4->10, g5 10->5 (t2)
+    # A g6 1->7, g7 7->2 (t0), g8 2->8, g9 8->3 (t3, after the wait), g10 3->9, g11 9->4 (t4)
+    # C g12 0->6, g13 6->1 (t1), g14 1->7, g15 7->2 (t3)
+    # Dense (9): B->A (0,7) (1,8) (2,9) (3,10) (4,11); A->C (6,13) (7,14) (8,15); B->C (0,15).
+    # Kept: all but (0,15), which follows from (0,7) and (8,15).
+    plan = _timed(
+        [
+            [(2, 0, 0), (3, 0, 1), (4, 0, 2), (5, 0, 3)],
+            [(1, 0, 0), (2, 0, 1), (2, 0, 3), (3, 0, 4), (4, 0, 5)],
+            [(0, 0, 0), (0, 0, 1), (1, 0, 2), (1, 0, 3), (2, 0, 4)],
+        ]
+    )
+    adg = build_adg(plan, _instance("......", plan, [1, 1, 1]))
+    assert adg.planned_time[6:12].tolist() == [0, 0, 3, 3, 4, 4]
+    assert _edges(adg) == [(0, 7), (1, 8), (2, 9), (3, 10), (4, 11), (6, 13), (7, 14), (8, 15)]
+    assert adg.num_type2_dense == 9
+    f = adg.features()
+    assert f["waits"] == 4 and f["conflict_pairs"] == 3 and f["dependent_robots"] == 2
