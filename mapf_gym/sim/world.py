@@ -480,10 +480,8 @@ class World:
             d = self._rebuild_pairs(pos)
         if d < self._min_sep:
             self._min_sep = d
-        pos.flags.writeable = False
-        ang.flags.writeable = False
-        v_out.flags.writeable = False
-        w_out.flags.writeable = False
+        for a in (pos, ang, v_out, w_out):
+            a.setflags(write=False)
         self._prev_pos = self._pos
         self._pos, self._ang, self._v, self._w = pos, ang, v_out, w_out
 
