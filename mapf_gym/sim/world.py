@@ -128,6 +128,11 @@ class World:
             raise ConfigError(f"robot must be a RobotModel, got {type(robot).__name__}")
         if uncertainty is not None and not isinstance(uncertainty, Uncertainty):
             raise ConfigError(f"uncertainty must be an Uncertainty, got {uncertainty!r}")
+        if not math.isclose(grid.cell_size, robot.cell_size):
+            raise ConfigError(
+                f"grid cell size {grid.cell_size} m differs from RobotModel.cell_size "
+                f"{robot.cell_size} m"
+            )
         self.grid = grid
         self.robot = robot
         self.uncertainty = uncertainty

@@ -172,6 +172,17 @@ def test_bad_input_raises():
         world.apply_disturbance(velocity=np.zeros((3, 2)))
 
 
+def test_cell_size_must_match():
+    with pytest.raises(ConfigError, match="cell size"):
+        World(GridMap(np.ones((2, 2), dtype=bool), cell_size=2.0), ROBOT)
+    big = ROBOT.replace(cell_size=2.0)
+    world = World(GridMap(np.ones((2, 2), dtype=bool), cell_size=2.0), big)
+    world.reset(np.array([[3.0, 3.0]]), np.zeros(1))  # centre of cell (1, 1)
+    for _ in range(60):
+        world.step(np.full(1, 0.5), np.zeros(1))
+    assert world.wall_contacts == 1 and world.positions[0, 0] < 4.0 - big.radius + 0.01
+
+
 def test_empty_world_steps():
     world = World(OPEN, ROBOT)
     world.reset(np.zeros((0, 2)), np.zeros(0))
