@@ -156,7 +156,13 @@ def main() -> None:
         f"  peak memory during the build: {mem_sparse / 1e6:.1f} MB = {mem_sparse / a:.0f} "
         f"B/action (dense baseline: {mem_dense / 1e6:.1f} MB = {mem_dense / a:.0f} B/action)"
     )
-    small = build_adg(*load(shared, shared / "smart-plans" / WAREHOUSE.replace("1000", "100")))
+    small_in = load(shared, shared / "smart-plans" / WAREHOUSE.replace("1000", "100"))
+    small = build_adg(*small_in)
+    mem_small = peak_memory(lambda: build_adg(*small_in))
+    print(
+        f"  peak memory, 100-robot warehouse plan: {mem_small / 1e6:.1f} MB = "
+        f"{mem_small / small.num_actions:.0f} B/action"
+    )
     print(
         f"  finished ADG arrays: {adg_bytes(adg) / a:.0f} B/action here, "
         f"{adg_bytes(small) / small.num_actions:.0f} B/action for the 100-robot plan"

@@ -8,12 +8,14 @@ studies regress execution time on.
 
 from mapf_gym.adg.actions import MOVE, TURN, cell_location, midpoint_location, num_locations
 from mapf_gym.adg.build import build_adg
+from mapf_gym.adg.features import FEATURES
 from mapf_gym.adg.graph import ADG
 from mapf_gym.adg.tracker import ADGTracker
 
 __all__ = [
     "ADG",
     "ADGTracker",
+    "FEATURES",
     "MOVE",
     "TURN",
     "build_adg",

@@ -53,7 +53,7 @@ class ADGTracker:
         self._in_ptr = in_ptr
         self._in_src = in_src
         self._pending = list(indeg)
-        n = adg.num_robots
+        n = self._n = adg.num_robots
         self._next = offsets[:n]  # global index of each robot's next action
         self._front = [self._scan(offsets[r], offsets[r + 1]) for r in range(n)]
         self.next_action = np.zeros(n, dtype=np.int64)
@@ -69,6 +69,8 @@ class ADGTracker:
 
     def released(self, robot: int) -> range:
         """Local indices ``[next_action, frontier)`` of the robot's released actions."""
+        if not 0 <= robot < self._n:
+            raise ExecutionError(f"robot {robot} does not exist (the ADG has {self._n} robots)")
         base = self._off[robot]
         return range(self._next[robot] - base, self._front[robot] - base)
 
@@ -79,6 +81,8 @@ class ADGTracker:
             ExecutionError: ``action`` is not the robot's next action, or it is not released
                 (it still waits on another robot), or the robot has no actions left.
         """
+        if not 0 <= robot < self._n:
+            raise ExecutionError(self._why_not(robot, action))
         g = self._next[robot]
         base = self._off[robot]
         if g - base != action or g >= self._front[robot]:

@@ -31,6 +31,11 @@ def test_released_and_complete_following():
         tr.complete(1, 1)
     with pytest.raises(ExecutionError, match="next action is 0"):
         tr.complete(0, 2)
+    for bad in (-1, 2):
+        with pytest.raises(ExecutionError, match=f"robot {bad} does not exist"):
+            tr.complete(bad, 0)
+        with pytest.raises(ExecutionError, match=f"robot {bad} does not exist"):
+            tr.released(bad)
     snapshot = tr.copy()
     tr.complete(0, 0)
     tr.complete(0, 1)
