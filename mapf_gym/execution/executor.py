@@ -66,9 +66,14 @@ class ADGExecutor:
             latency). Given to a world without one, it is attached to the world.
         rng: the random generator the uncertainty model draws from (required when there is
             an uncertainty model); every :meth:`reset` continues its stream.
-        stall_time: seconds without progress (no action completed and no robot moved more
-            than ``stall_distance``) after which execution ends as ``"stalled"``.
+        stall_time: seconds without progress (no action completed and no driven robot, i.e.
+            one with a commanded speed, moved more than ``stall_distance``; robots merely
+            pushed around by disturbances do not count) after which execution ends as
+            ``"stalled"``.
         stall_distance: metres a robot must move to count as progress.
+        overshoot_tolerance: metres a robot may come to rest beyond a drive target (e.g. with
+            speed noise; robots never reverse) and still count as on it, before a turn or at
+            its goal. Within ``robot.position_tolerance`` of the target always counts.
         max_time: simulated seconds after which execution ends as ``"timeout"``.
         record_rate: trajectory samples per simulated second, or ``None`` not to record.
 
@@ -89,6 +94,7 @@ class ADGExecutor:
         *,
         stall_time: float = 60.0,
         stall_distance: float = 0.05,
+        overshoot_tolerance: float = 0.25,
         max_time: float | None = None,
         record_rate: float | None = None,
     ):
@@ -111,6 +117,9 @@ class ADGExecutor:
         self.uncertainty, self.rng = uncertainty, rng
         self.robot = world.robot
         self.stall_time, self.stall_distance = float(stall_time), float(stall_distance)
+        self.overshoot_tolerance = float(overshoot_tolerance)
+        if not self.overshoot_tolerance >= 0:
+            raise ConfigError(f"overshoot_tolerance must be >= 0, got {overshoot_tolerance}")
         self.record_rate = record_rate
         self._hold_mode, self._turn_mode, self._drive_mode = _controller_modes()
         self._setup_adg(adg)
@@ -156,7 +165,7 @@ class ADGExecutor:
         self._last_is_move[has] = self._kind[self._last[has] - 1] == MOVE
         self._completed = np.zeros(max(len(self._kind), 1), dtype=np.int64)
         self._no_actions = np.zeros(0, dtype=np.int64)
-        self._params = np.zeros(8)
+        self._params = np.zeros(9)
         p = self._params
         p[K.P_TOL] = self.robot.position_tolerance
         p[K.P_REST] = self.robot.rest_speed
@@ -168,6 +177,7 @@ class ADGExecutor:
             self._drive_mode,
         )
         p[K.P_STALL_D] = self.stall_distance
+        p[K.P_OVER] = self.overshoot_tolerance
 
     def _default_max_time(self) -> float:
         """A generous time limit: 20 times the longest solo rest-to-rest run, plus 10 min."""
@@ -291,7 +301,8 @@ class ADGExecutor:
             )  # fmt: skip
         self._num_finished += K.finish_check(
             w.positions, w.speeds, float(w.time), self._cur, self._last, self._goal_pos,
-            self._finished, self._finish_times, self._mode, self._seg_end, self._params,
+            self._dir, self._finished, self._finish_times, self._mode, self._seg_end,
+            self._params,
         )  # fmt: skip
 
     # ---- finishing, recording, ending ---------------------------------------------------

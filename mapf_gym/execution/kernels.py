@@ -26,12 +26,32 @@ _ANGLES = HEADING_ANGLES.astype(np.float64)
 _UNITS = HEADING_UNITS.astype(np.float64)
 
 # params layout
-P_TOL, P_REST, P_HTOL, P_ALPHA, P_HOLD, P_TURN, P_DRIVE, P_STALL_D = range(8)
+P_TOL, P_REST, P_HTOL, P_ALPHA, P_HOLD, P_TURN, P_DRIVE, P_STALL_D, P_OVER = range(9)
 
 
 @njit(cache=True, inline="always")
 def _wrap(a: float) -> float:  # pragma: no cover - compiled
     return a + 2.0 * math.pi * math.floor((math.pi - a) / (2.0 * math.pi))
+
+
+@njit(cache=True)
+def arrived(i, pos, spd, tx, ty, dirs, params) -> bool:  # pragma: no cover - compiled
+    """Robot ``i`` is at rest on the point ``(tx, ty)``.
+
+    On it means within the position tolerance, or past it along the drive direction
+    ``dirs[i]`` (an overshoot, e.g. from speed noise: robots never reverse) by at most the
+    overshoot tolerance.
+    """
+    if spd[i] > params[P_REST]:
+        return False
+    dx = tx - pos[i, 0]
+    dy = ty - pos[i, 1]
+    d2 = dx * dx + dy * dy
+    tol = params[P_TOL]
+    if d2 <= tol * tol:
+        return True
+    over = params[P_OVER]
+    return dx * dirs[i, 0] + dy * dirs[i, 1] <= tol and d2 <= over * over
 
 
 @njit(cache=True)
@@ -68,10 +88,7 @@ def replan_robot(  # pragma: no cover - compiled
         mode[i] = drive
         return
     if mode[i] == drive:  # a turn: come to rest on the drive target first
-        dx = pos[i, 0] - tpos[i, 0]
-        dy = pos[i, 1] - tpos[i, 1]
-        tol = params[P_TOL]
-        if dx * dx + dy * dy > tol * tol or spd[i] > params[P_REST]:
+        if not arrived(i, pos, spd, tpos[i, 0], tpos[i, 1], dirs, params):
             settle[i] = True
             return
     mode[i] = turn
@@ -99,7 +116,8 @@ def step_kernel(  # noqa: D417  # pragma: no cover - compiled
 
     Returns:
         ``(completions, newly_finished, moved)``: number of actions completed, robots that
-        finished, and whether a robot is farther than the stall distance from ``anchor``.
+        finished, and whether a robot that is being driven (commanded speed above the rest
+        speed) is farther than the stall distance from ``anchor``.
     """
     n = cur.shape[0]
     tol = params[P_TOL]
@@ -110,11 +128,12 @@ def step_kernel(  # noqa: D417  # pragma: no cover - compiled
     nc = 0
     moved = False
     sd2 = params[P_STALL_D] * params[P_STALL_D]
+    rest = params[P_REST]
     for i in range(n):
         changed[i] = settle[i]
         dx = pos[i, 0] - anchor[i, 0]
         dy = pos[i, 1] - anchor[i, 1]
-        if dx * dx + dy * dy > sd2:
+        if dx * dx + dy * dy > sd2 and spd[i] > rest:  # driven, not just pushed around
             moved = True
         if finished[i]:
             continue
@@ -174,7 +193,7 @@ def step_kernel(  # noqa: D417  # pragma: no cover - compiled
     return (
         nc,
         finish_check(
-            pos, spd, time, cur, last, goal_pos, finished, finish_t, mode, seg_end, params
+            pos, spd, time, cur, last, goal_pos, dirs, finished, finish_t, mode, seg_end, params
         ),
         moved,
     )
@@ -182,19 +201,15 @@ def step_kernel(  # noqa: D417  # pragma: no cover - compiled
 
 @njit(cache=True)
 def finish_check(  # pragma: no cover - compiled
-    pos, spd, time, cur, last, goal_pos, finished, finish_t, mode, seg_end, params,
+    pos, spd, time, cur, last, goal_pos, dirs, finished, finish_t, mode, seg_end, params,
 ):  # fmt: skip
     """Mark robots finished once their last action is done and they rest on their goal."""
-    tol = params[P_TOL]
-    rest = params[P_REST]
     hold = np.int8(params[P_HOLD])
     count = 0
     for i in range(cur.shape[0]):
         if finished[i] or cur[i] < last[i]:
             continue
-        dx = pos[i, 0] - goal_pos[i, 0]
-        dy = pos[i, 1] - goal_pos[i, 1]
-        if dx * dx + dy * dy <= tol * tol and spd[i] <= rest:
+        if arrived(i, pos, spd, goal_pos[i, 0], goal_pos[i, 1], dirs, params):
             finished[i] = True
             finish_t[i] = time
             mode[i] = hold

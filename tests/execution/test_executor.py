@@ -199,3 +199,38 @@ def test_result_dict_has_features():
     d = execute(Plan.from_cell_paths([[(0, 0), (1, 0), (2, 0), (3, 0)]]), inst).to_dict()
     assert d["status"] == "completed" and d["contacts"] == 0 and math.isfinite(d["aet"])
     assert "num_type2_edges" in d or len(d) > 16
+
+
+def test_speed_noise_overshoot_still_turns_and_finishes():
+    from mapf_gym.sim.uncertainty import ActuationDisturbance, SpeedNoise
+
+    grid = GridMap.from_ascii("""
+        .....
+        .....
+    """)
+    inst = Instance(grid, [(0, 0)], [(4, 1)], [1])
+    plan = Plan.from_cell_paths([[(0, 0), (1, 0), (2, 0), (3, 0), (4, 0), (4, 1)]])
+    for model in (
+        SpeedNoise(0.3, correlation_time=5.0),
+        ActuationDisturbance(0.01),
+        SpeedNoise(0.1) + ActuationDisturbance(0.01) + CommunicationLatency(0.5),
+    ):
+        for seed in range(3):
+            res = execute(plan, inst, uncertainty=model, seed=seed)
+            assert res.status == "completed", (model, seed, res.message)
+
+
+def test_stall_not_hidden_by_disturbance_jitter():
+    from mapf_gym.sim.uncertainty import ActuationDisturbance
+
+    inst = _row_instance([(1, 0), (0, 0)], [(5, 0), (4, 0)], [1, 1])
+    plan = Plan.from_cell_paths(
+        [
+            [(1, 0), (2, 0), (3, 0), (4, 0), (5, 0)],
+            [(0, 0), (0, 0), (1, 0), (2, 0), (3, 0), (4, 0)],
+        ]
+    )
+    ex = make_executor(plan, inst, uncertainty=ActuationDisturbance(0.05), seed=0, stall_time=5.0)
+    while not ex.step(hold=np.array([True, False])):
+        pass
+    assert ex.status == "stalled" and ex.time < 30.0
