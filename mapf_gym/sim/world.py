@@ -56,15 +56,18 @@ _ARB_FLOAT_COLS = [_ARB_LAYOUT[_ARB.NORMAL][0], _ARB_LAYOUT[_ARB.NORMAL][0] + 1]
 
 
 class _Contacts:
-    """Contact bookkeeping of one episode, updated by pymunk callbacks."""
+    """Contact bookkeeping of one episode, updated by pymunk callbacks (only on contact)."""
 
-    __slots__ = ("robot", "wall", "touching", "min_sep")
+    __slots__ = ("robot", "wall", "touching", "min_sep", "per_robot", "log", "time")
 
-    def __init__(self) -> None:
+    def __init__(self, num_robots: int) -> None:
         self.robot = 0  # robot-robot begin events
         self.wall = 0  # robot-wall begin events
         self.touching = 0  # pairs touching now
         self.min_sep = math.inf  # smallest robot centre distance seen at a contact begin
+        self.per_robot = np.zeros(num_robots, dtype=np.int64)  # begin events per robot
+        self.log: list[tuple[float, int, int]] = []  # (time s, robot, other robot or -1)
+        self.time = 0.0  # end time of the physics step being simulated, s
 
     def install(self, space: pymunk.Space) -> None:
         """Register this episode's callbacks on ``space``."""
@@ -72,14 +75,22 @@ class _Contacts:
         def robot_begin(arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
             self.robot += 1
             self.touching += 1
-            a, b = arbiter.bodies
-            d = math.dist(a.position, b.position)
+            sa, sb = arbiter.shapes
+            i, j = sorted((sa.robot_index, sb.robot_index))
+            self.per_robot[i] += 1
+            self.per_robot[j] += 1
+            self.log.append((self.time, i, j))
+            d = math.dist(sa.body.position, sb.body.position)
             if d < self.min_sep:
                 self.min_sep = d
 
         def wall_begin(arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
             self.wall += 1
             self.touching += 1
+            sa, sb = arbiter.shapes
+            i = sa.robot_index if sa.collision_type == ROBOT_COLLISION_TYPE else sb.robot_index
+            self.per_robot[i] += 1
+            self.log.append((self.time, i, -1))
 
         def separate(arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
             self.touching -= 1
@@ -266,11 +277,12 @@ class World:
             body.angle = float(ang[i])
             disc = pymunk.Circle(body, r.radius)
             disc.collision_type = ROBOT_COLLISION_TYPE
+            disc.robot_index = i
             disc.friction = 0.0
             disc.elasticity = 0.0
             space.add(body, disc)
             bodies.append(body)
-        self._cs = _Contacts()
+        self._cs = _Contacts(len(pos))
         self._cs.install(space)
         self.space = space
         self._order = self._native_order(bodies)
@@ -343,6 +355,20 @@ class World:
     def wall_contacts(self) -> int:
         """Robot-wall contact begin events since reset."""
         return self._cs.wall
+
+    @property
+    def contacts_per_robot(self) -> np.ndarray:
+        """``[N]`` contact begin events (with robots or walls) each robot took part in."""
+        return self._cs.per_robot.copy()
+
+    @property
+    def contact_log(self) -> list[tuple[float, int, int]]:
+        """Every contact begin event since reset: ``(time s, robot i, robot j)``.
+
+        ``i < j`` for robot-robot contacts; ``j = -1`` for a robot-wall contact. The time is
+        the end of the physics step in which the contact began.
+        """
+        return list(self._cs.log)
 
     @property
     def touching(self) -> int:
@@ -445,7 +471,8 @@ class World:
         space = self.space
         pb.set_space_bodies(space, _SET_FIELDS, self._set_buf)
         pdt = self.robot.physics_dt
-        for _ in range(self.robot.physics_substeps):
+        for k in range(self.robot.physics_substeps):
+            self._cs.time = self.time + (k + 1) * pdt
             space.step(pdt)
         self._read_state(v_out, w_out)
         self._steps += 1

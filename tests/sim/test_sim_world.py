@@ -22,14 +22,18 @@ def test_limits_hold_for_random_commands():
     dt = robot.control_dt
     prev_v, prev_w = 0.0, 0.0
     for _ in range(300):
+        before, heading = world.positions[0].copy(), float(world.angles[0])
         world.step(rng.uniform(-2, 2, 1), rng.uniform(-3, 3, 1))
         v, w = float(world.speeds[0]), float(world.angular_speeds[0])
+        if world.touching == 0:  # free motion is exactly the commanded arc's chord: no sliding
+            mid = heading + 0.5 * w * dt
+            step = np.array([math.cos(mid), math.sin(mid)]) * v * dt
+            assert world.positions[0] - before == pytest.approx(step, abs=1e-9)
         assert 0.0 <= v <= robot.max_speed
         assert -robot.max_deceleration * dt - 1e-12 <= v - prev_v
         assert v - prev_v <= robot.max_acceleration * dt + 1e-12
         assert abs(w) <= robot.max_angular_speed + 1e-12
         assert abs(w - prev_w) <= robot.max_angular_acceleration * dt + 1e-12
-        # the body moved exactly as commanded (no contact): chord of length v dt
         prev_v, prev_w = v, w
         assert world.contacts == 0 and world.wall_contacts <= 1000
     speed = np.hypot(*world.velocities[0])
@@ -52,7 +56,8 @@ def test_wall_stops_robot_and_is_counted():
     world.reset(np.array([[0.5, 0.5]]), np.array([0.0]))
     for _ in range(100):
         world.step(np.full(1, 0.5), np.zeros(1))
-    assert world.wall_contacts == 1
+    assert world.wall_contacts == 1 and world.contact_log[0][1:] == (0, -1)
+    assert world.contacts_per_robot.tolist() == [1]
     assert world.positions[0, 0] <= 3.0 - ROBOT.radius + 0.01  # stopped at the wall face
     assert world.positions[0, 0] >= 3.0 - ROBOT.radius - 0.01
     assert abs(world.positions[0, 1] - 0.5) < 1e-9  # not deflected sideways
@@ -74,6 +79,9 @@ def test_head_on_collision_is_counted():
     for _ in range(80):
         world.step(np.full(2, 0.5), np.zeros(2))
     assert world.contacts == 1
+    assert world.contacts_per_robot.tolist() == [1, 1]
+    ((t, i, j),) = world.contact_log
+    assert (i, j) == (0, 1) and 2.0 < t < 4.0  # they meet after ~ (3 - 0.35) / 2 / 0.5 + ramp
     assert world.min_separation < ROBOT.diameter
     gap = np.hypot(*(world.positions[0] - world.positions[1]))
     assert gap == pytest.approx(ROBOT.diameter, abs=0.02)  # pushing, not passing through
@@ -127,6 +135,7 @@ def test_reset_rebuilds_the_space():
     assert world.space is not first and len(world.space.bodies) == 1
     assert (world.time, world.contacts, world.wall_contacts) == (0.0, 0, 0)
     assert world.num_robots == 1 and world.min_separation == math.inf
+    assert world.contacts_per_robot.tolist() == [0] and world.contact_log == []
     assert world.positions.tolist() == [[5.5, 3.5]] and world.speeds.tolist() == [0.0]
 
 
