@@ -113,3 +113,12 @@ def test_run_other_model_and_no_replay(args, tmp_path, monkeypatch, capsys):
     )
     assert d["status"] == "completed" and d["model"] == "rotation"
     assert not (tmp_path / "mapf-gym-run.html").exists()
+
+
+@pytest.mark.slow
+def test_run_with_no_arguments_is_the_main_job(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    d = _json(capsys, ["run", "--json"])
+    assert d["status"] == "completed" and d["robots"] == 100 and d["planner"] == "pp"
+    assert d["map"].startswith("warehouse") and d["contacts"] == 0
+    assert (tmp_path / "mapf-gym-run.html").stat().st_size > 10_000
