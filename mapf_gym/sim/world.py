@@ -36,68 +36,13 @@ from mapf_gym.errors import ConfigError, ExecutionError
 from mapf_gym.maps.grid import GridMap
 from mapf_gym.robot import RobotModel
 from mapf_gym.sim import kernels
+from mapf_gym.sim.contacts import ContactBlocker, ContactTracker, build_space
+from mapf_gym.sim.separation import NeighbourList
 from mapf_gym.sim.uncertainty import Uncertainty
 from mapf_gym.sim.walls import blocked_rectangles, border_rectangles
 
-ROBOT_COLLISION_TYPE = 1
-"""pymunk collision type of robot discs."""
-WALL_COLLISION_TYPE = 2
-"""pymunk collision type of wall boxes."""
-
 _SET_FIELDS = pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VELOCITY
 _GET_FIELDS = pb.BodyFields.ANGLE | pb.BodyFields.POSITION
-_ARB = pb.ArbiterFields
-_ARB_FIELDS = _ARB.BODY_A_ID | _ARB.BODY_B_ID | _ARB.NORMAL | _ARB.CONTACT_COUNT
-_ARB_LAYOUT = pb.get_arbiter_layout(_ARB_FIELDS)
-_ARB_INT_COLS = np.array(
-    [_ARB_LAYOUT[f][0] for f in (_ARB.BODY_A_ID, _ARB.BODY_B_ID, _ARB.CONTACT_COUNT)]
-)
-_ARB_FLOAT_COLS = [_ARB_LAYOUT[_ARB.NORMAL][0], _ARB_LAYOUT[_ARB.NORMAL][0] + 1]
-
-
-class _Contacts:
-    """Contact bookkeeping of one episode, updated by pymunk callbacks (only on contact)."""
-
-    __slots__ = ("robot", "wall", "touching", "min_sep", "per_robot", "log", "time")
-
-    def __init__(self, num_robots: int) -> None:
-        self.robot = 0  # robot-robot begin events
-        self.wall = 0  # robot-wall begin events
-        self.touching = 0  # pairs touching now
-        self.min_sep = math.inf  # smallest robot centre distance seen at a contact begin
-        self.per_robot = np.zeros(num_robots, dtype=np.int64)  # begin events per robot
-        self.log: list[tuple[float, int, int]] = []  # (time s, robot, other robot or -1)
-        self.time = 0.0  # end time of the physics step being simulated, s
-
-    def install(self, space: pymunk.Space) -> None:
-        """Register this episode's callbacks on ``space``."""
-
-        def robot_begin(arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
-            self.robot += 1
-            self.touching += 1
-            sa, sb = arbiter.shapes
-            i, j = sorted((sa.robot_index, sb.robot_index))
-            self.per_robot[i] += 1
-            self.per_robot[j] += 1
-            self.log.append((self.time, i, j))
-            d = math.dist(sa.body.position, sb.body.position)
-            if d < self.min_sep:
-                self.min_sep = d
-
-        def wall_begin(arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
-            self.wall += 1
-            self.touching += 1
-            sa, sb = arbiter.shapes
-            i = sa.robot_index if sa.collision_type == ROBOT_COLLISION_TYPE else sb.robot_index
-            self.per_robot[i] += 1
-            self.log.append((self.time, i, -1))
-
-        def separate(arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
-            self.touching -= 1
-
-        r, w = ROBOT_COLLISION_TYPE, WALL_COLLISION_TYPE
-        space.on_collision(r, r, begin=robot_begin, separate=separate)
-        space.on_collision(r, w, begin=wall_begin, separate=separate)
 
 
 class World:
@@ -158,12 +103,7 @@ class World:
         if not (h > 0 and math.isfinite(h)):
             raise ConfigError(f"separation_horizon must be > 0 m, got {separation_horizon!r}")
         self.separation_horizon = h
-        # Verlet neighbour list: pairs closer than h + skin, rebuilt once a robot moved skin/2
-        self._skin = 0.4 * h
-        reach = h + self._skin
-        self._nbx = int(math.ceil(grid.width * c / reach)) + 2
-        self._nby = int(math.ceil(grid.height * c / reach)) + 2
-        self._head = np.full(self._nbx * self._nby, -1, dtype=np.int64)
+        self._neighbours = NeighbourList(grid.width * c, grid.height * c, h)
         dt = self._dt = robot.control_dt
         dw = robot.max_angular_acceleration * dt
         self._limits = np.array(
@@ -235,11 +175,10 @@ class World:
         self._dist_v = np.zeros((n, 2))
         self._dist_w = np.zeros(n)
         self._has_dist = False
-        self._nxt = np.empty(n, dtype=np.int64)
-        self._pairs = np.empty((4 * n + 16, 2), dtype=np.int64)
         for a in (self._pos, self._ang, self._v, self._w):
             a.setflags(write=False)
-        self._min_sep = self._rebuild_pairs(self._pos)
+        self._neighbours.reset(n)
+        self._min_sep = self._neighbours.rebuild(self._pos)
 
     def _check_placement(self, pos: np.ndarray, ang: np.ndarray) -> None:
         """Raise ConfigError naming the first robot placed badly."""
@@ -259,57 +198,22 @@ class World:
             )
 
     def _build_space(self, pos: np.ndarray, ang: np.ndarray) -> None:
-        """A fresh pymunk space with the walls and one disc per robot."""
-        r = self.robot
-        space = pymunk.Space()
-        space.collision_slop = 1e-3 * r.cell_size  # default 0.1 is meant for pixel units
-        for x0, y0, x1, y1 in self._walls.tolist():
-            box = pymunk.Poly(space.static_body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
-            box.collision_type = WALL_COLLISION_TYPE
-            box.friction = 0.0
-            box.elasticity = 0.0
-            space.add(box)
-        moment = pymunk.moment_for_circle(r.mass, 0.0, r.radius)
-        bodies = []
-        for i in range(len(pos)):
-            body = pymunk.Body(r.mass, moment)
-            body.position = (float(pos[i, 0]), float(pos[i, 1]))
-            body.angle = float(ang[i])
-            disc = pymunk.Circle(body, r.radius)
-            disc.collision_type = ROBOT_COLLISION_TYPE
-            disc.robot_index = i
-            disc.friction = 0.0
-            disc.elasticity = 0.0
-            space.add(body, disc)
-            bodies.append(body)
-        self._cs = _Contacts(len(pos))
-        self._cs.install(space)
-        self.space = space
-        self._order = self._native_order(bodies)
+        """A fresh pymunk space, contact callbacks and the batch buffers."""
+        self.space, bodies = build_space(self._walls, self.robot, pos, ang)
+        self._cs = ContactTracker(len(pos))
+        self._cs.install(self.space)
+        buf = pb.Buffer()
+        pb.get_space_bodies(self.space, pb.BodyFields.BODY_ID, buf)
+        native = np.frombuffer(buf.int_buf(), dtype=np.uintp).copy()
+        row = {int(body_id): k for k, body_id in enumerate(native.tolist())}
+        self._order = np.array([row[b.id] for b in bodies], dtype=np.int64)
+        self._n_native = len(native)  # the robots plus the static body of the walls
+        self._blocker = ContactBlocker(native, self._order)
         # one record per native body: the static wall body's record stays all zero
         self._set_rec = np.zeros((self._n_native, self._set_stride))
         self._set_buf = pb.Buffer()
         self._set_buf.set_float_buf(self._set_rec.reshape(-1))
         self._get_buf = pb.Buffer()
-
-    def _native_order(self, bodies: list[pymunk.Body]) -> np.ndarray:
-        """Row of each robot's body in pymunk's batch (native iteration) order.
-
-        Also prepares the body-id lookup used to map contacts to records.
-        """
-        buf = pb.Buffer()
-        pb.get_space_bodies(self.space, pb.BodyFields.BODY_ID, buf)
-        native = np.frombuffer(buf.int_buf(), dtype=np.uintp).copy()
-        self._n_native = len(native)  # the robots plus the static body of the walls
-        row = {int(body_id): k for k, body_id in enumerate(native.tolist())}
-        order = np.array([row[b.id] for b in bodies], dtype=np.int64)
-        is_robot = np.zeros(len(native), dtype=bool)
-        is_robot[order] = True
-        sort = np.argsort(native)
-        self._sorted_ids = native[sort]
-        self._id_rows = np.where(is_robot[sort], sort, -1).astype(np.int64)
-        self._arb_buf = pb.Buffer()
-        return order
 
     # ---- state -----------------------------------------------------------------------------
 
@@ -387,10 +291,10 @@ class World:
         the horizon are upper bounds; ``inf`` with fewer than 2 robots or when no two robots
         were ever near each other.
 
-        How: a Verlet neighbour list of all pairs closer than ``horizon + skin`` (skin = 0.4
-        horizon), built with a cell list in O(N) and rebuilt whenever some robot has moved
-        more than ``skin / 2`` since; in between only the listed pairs are measured. No
-        O(N^2) work at any step.
+        How: a Verlet neighbour list (:class:`~mapf_gym.sim.separation.NeighbourList`) of all
+        pairs closer than ``horizon + skin`` (skin = 0.4 horizon), built with a cell list in
+        O(N) and rebuilt whenever some robot has moved more than ``skin / 2`` since; in
+        between only the listed pairs are measured. No O(N^2) work at any step.
         """
         return min(self._min_sep, self._cs.min_sep)
 
@@ -463,7 +367,7 @@ class World:
                 f"at t={self.time:.3f} s"
             )
         if self._cs.touching > 0:
-            self._block_contacts()
+            self._blocker(self.space, self._set_rec, self._set_vel)
         if self._has_dist:
             self._dist_v[:] = 0.0
             self._dist_w[:] = 0.0
@@ -478,22 +382,6 @@ class World:
         self._steps += 1
         self.time = float(self._steps * dt)
 
-    def _block_contacts(self) -> None:
-        """Stop commanded motion into touching obstacles (see kernels.block_contacts)."""
-        buf = self._arb_buf
-        buf.clear()
-        pb.get_space_arbiters(self.space, _ARB_FIELDS, buf)
-        ints = np.frombuffer(buf.int_buf(), dtype=np.uintp)
-        k = len(ints) // _ARB_LAYOUT.int_stride
-        if k == 0:
-            return
-        ints = ints.reshape(k, _ARB_LAYOUT.int_stride)
-        floats = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(k, -1)
-        kernels.block_contacts(
-            self._set_rec, self._set_vel, ints, _ARB_INT_COLS, floats, _ARB_FLOAT_COLS[0],
-            self._sorted_ids, self._id_rows, 2,
-        )  # fmt: skip
-
     def _read_state(self, v_out: np.ndarray, w_out: np.ndarray) -> None:
         """Bulk-read the bodies into fresh read-only arrays and update the separation."""
         n = self._n
@@ -504,31 +392,16 @@ class World:
         rec = rec.reshape(self._n_native, self._get_stride)
         pos = np.empty((n, 2))
         ang = np.empty(n)
+        nl = self._neighbours
         d = kernels.unpack_and_separation(
-            rec, self._order, self._get_ang, self._get_pos, pos, ang, self._ref_pos,
-            self._pairs, self._npairs, 0.5 * self._skin,
+            rec, self._order, self._get_ang, self._get_pos, pos, ang, nl.ref, nl.pairs, nl.count,
+            nl.half_skin,
         )  # fmt: skip
         if d < 0.0:
-            d = self._rebuild_pairs(pos)
+            d = nl.rebuild(pos)
         if d < self._min_sep:
             self._min_sep = d
         for a in (pos, ang, v_out, w_out):
             a.setflags(write=False)
         self._prev_pos = self._pos
         self._pos, self._ang, self._v, self._w = pos, ang, v_out, w_out
-
-    def _rebuild_pairs(self, pos: np.ndarray) -> float:
-        """Rebuild the neighbour list at ``pos``; returns the smallest distance found, m."""
-        self._ref_pos = pos
-        self._npairs = 0
-        if self._n < 2:
-            return math.inf
-        reach = self.separation_horizon + self._skin
-        while True:
-            count, best = kernels.neighbour_pairs(
-                pos, reach, self._nbx, self._nby, self._head, self._nxt, self._pairs
-            )
-            if count <= len(self._pairs):
-                self._npairs = count
-                return best
-            self._pairs = np.empty((2 * count, 2), dtype=np.int64)

@@ -215,7 +215,7 @@ def test_min_separation_tracks_brute_force_while_moving():
         d = np.hypot(*(p[:, None, :] - p[None, :, :]).transpose(2, 0, 1))
         d[np.diag_indices(n)] = np.inf
         running = min(running, d.min())
-        rebuilt += world._ref_pos is p
+        rebuilt += world._neighbours.ref is p
         if running < world.separation_horizon:
             assert world.min_separation == pytest.approx(running, abs=1e-9)
     assert 5 < rebuilt < 150  # the neighbour list is rebuilt now and then, not every step
