@@ -186,7 +186,7 @@ class CBSSearch:
         self.generated = 0
         self.expanded = 0
         self.bypasses = 0
-        self._dep: dict[tuple[int, int, int, int], bool] = {}
+        self._dep: dict[tuple, bool] = {}
 
     # ---------------------------------------------------------------- nodes
     def root(self, paths: Sequence[GridPath], cons: Sequence[tuple] | None = None) -> Node:
@@ -297,7 +297,8 @@ class CBSSearch:
         ma, mb = self.mdd(node, a), self.mdd(node, b)
         if ma is None or mb is None:
             return False
-        key = (id(ma), id(mb), a, b)
+        # an MDD is fixed by its robot, constraints and cost
+        key = (a, b, node.cons[a], node.cons[b], ma.cost, mb.cost)
         if key not in self._dep:
             self._dep[key] = dependent(ma, mb, self.low.succ, self.low.cell_of)
         return self._dep[key]

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numba as nb
 import numpy as np
@@ -34,28 +35,40 @@ class MDD:
     """An MDD: the states of one robot per timestep over all its cost-``C`` paths.
 
     Attributes:
-        levels: per timestep ``0..C``, the sorted state ids on some cost-``C`` path.
-        cells: per timestep, the sorted distinct cells of those states.
-        goal_cell: flat index of the robot's goal cell.
-        flat: every level's states concatenated (int64), level ``t`` at
+        flat: every level's sorted states concatenated (int64), level ``t`` at
             ``flat[offsets[t]:offsets[t + 1]]``.
         offsets: int64 ``[C + 2]`` level offsets into ``flat``.
+        cell_flat: the cell of each state of ``flat``.
+        single: int64 ``[C + 1]``: per level, its one cell, or ``-1`` if it has several.
+        goal_cell: flat index of the robot's goal cell.
     """
 
-    levels: tuple[np.ndarray, ...]
-    cells: tuple[np.ndarray, ...]
-    goal_cell: int
     flat: np.ndarray
     offsets: np.ndarray
+    cell_flat: np.ndarray
+    single: np.ndarray
+    goal_cell: int
 
     @property
     def cost(self) -> int:
         """The path cost ``C`` (timesteps)."""
-        return len(self.levels) - 1
+        return len(self.offsets) - 2
+
+    @cached_property
+    def levels(self) -> tuple[np.ndarray, ...]:
+        """Per timestep ``0..C``, the sorted state ids on some cost-``C`` path."""
+        off = self.offsets
+        return tuple(self.flat[off[t] : off[t + 1]] for t in range(self.cost + 1))
+
+    @cached_property
+    def cells(self) -> tuple[np.ndarray, ...]:
+        """Per timestep, the sorted distinct cells of the level's states."""
+        off = self.offsets
+        return tuple(np.unique(self.cell_flat[off[t] : off[t + 1]]) for t in range(self.cost + 1))
 
     def width(self, t: int) -> int:
         """Number of states at timestep ``t`` (1 after the cost: the goal)."""
-        return 1 if t > self.cost else int(len(self.levels[t]))
+        return 1 if t > self.cost else int(self.offsets[t + 1] - self.offsets[t])
 
     def only_cell(self, t: int) -> int:
         """The one cell every cost-``C`` path occupies at ``t``, or ``-1`` if there are several.
@@ -64,8 +77,7 @@ class MDD:
         """
         if t > self.cost:
             return self.goal_cell
-        c = self.cells[t]
-        return int(c[0]) if len(c) == 1 else -1
+        return int(self.single[t])
 
     def cells_at(self, t: int) -> np.ndarray:
         """Sorted cells the robot may occupy at ``t``."""
@@ -261,16 +273,10 @@ def mdd_from_arrays(
     )  # fmt: skip
     if len(off) == 0:
         return None
-    levels = tuple(flat[off[t] : off[t + 1]] for t in range(cost + 1))
     cflat = cell_of[flat]
-    cells = tuple(_dedup_sorted(cflat[off[t] : off[t + 1]]) for t in range(cost + 1))
-    return MDD(levels, cells, int(goal_cell), flat, off)
-
-
-def _dedup_sorted(a: np.ndarray) -> np.ndarray:
-    if len(a) <= 1:
-        return a
-    return a[np.concatenate(([True], a[1:] != a[:-1]))]
+    lo = np.minimum.reduceat(cflat, off[:-1])
+    hi = np.maximum.reduceat(cflat, off[:-1])
+    return MDD(flat, off, cflat, np.where(lo == hi, lo, -1), int(goal_cell))
 
 
 def is_cardinal_vertex(mdd: MDD, cell: int, times: range | int) -> bool:
