@@ -180,7 +180,8 @@ def _costs(w: _Waypoints) -> np.ndarray:
     last = (w.firsts + w.lengths - 1)[w.robot]
     away = (w.x != w.x[last]) | (w.y != w.y[last])
     last_away = np.maximum.reduceat(np.where(away, np.arange(len(away)), -1), w.firsts)
-    return np.where(last_away >= 0, w.times[np.maximum(last_away, 0) + 1], 0.0)
+    after = np.minimum(last_away + 1, len(w.times) - 1)  # last_away < 0: never read
+    return np.where(last_away >= 0, w.times[np.maximum(after, 0)], 0.0)
 
 
 def plan_actions(plan: Plan, instance: Instance, split_moves: bool = True) -> ActionArrays:

@@ -74,7 +74,7 @@ def load_smart(shared_dir: Path, name: str):
     return read_plan(shared_dir / "smart-plans" / name), inst
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def brute():
     """The brute-force helpers."""
 

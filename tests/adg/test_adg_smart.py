@@ -98,6 +98,16 @@ def test_default_heading_north_inserts_turns():
     assert south.heading[:3].tolist() == [1, 2, 2]
 
 
+def test_single_waypoint_paths():
+    # paths of one waypoint: no actions, cost 0, the robot sits on its start
+    grid = GridMap.from_ascii("...")
+    inst = Instance(grid, [(0, 0), (2, 0)], [(0, 0), (1, 0)], [1, 3])
+    plan = Plan((RobotPath([(0, 0)], [0]), RobotPath.from_cells([(2, 0), (1, 0)])))
+    adg = build_adg(plan, inst)
+    assert adg.offsets.tolist() == [0, 0, 2] and adg.costs.tolist() == [0, 1]
+    assert adg.features()["soc"] == 1
+
+
 def test_empty_plan():
     inst = Instance(GridMap.from_ascii(".."), np.zeros((0, 2)), np.zeros((0, 2)))
     adg = build_adg(Plan(()), inst)
