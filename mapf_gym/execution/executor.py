@@ -224,6 +224,8 @@ class ADGExecutor:
             self._recorder.clear()
         self._q_next = math.inf
         self._changed = np.zeros(n, dtype=bool)
+        self._nxt = np.zeros((n, 2))
+        self._nxt_idx = np.full(n, -1, dtype=np.int64)
         self._num_finished = 0
         self._replan_all()
         self._record(force=True)
@@ -263,7 +265,7 @@ class ADGExecutor:
             self._changed, self._kind, self._heading, self._end_pos, self._run_end,
             self._goal_pos, self._last_is_move, self._last, r.pending, r.delivered,
             r.succ_ptr, r.succ, r.robot_of, r.released_end, late, n_late,
-            not self._latency, self._completed, self._params,
+            not self._latency, self._completed, self._nxt, self._nxt_idx, self._params,
         )  # fmt: skip
         if nc and self._latency:
             self._queue(self._completed[:nc].copy())

@@ -101,7 +101,7 @@ def step_kernel(  # noqa: D417  # pragma: no cover - compiled
     cur, seg_end, dirs, mode, tpos, tang, settle, finished, finish_t, changed,
     kind, heading, end_pos, run_end, goal_pos, last_is_move, last,
     pending, delivered, succ_ptr, succ, robot_of, released_end,
-    late, n_late, deliver_now, completed, params,
+    late, n_late, deliver_now, completed, nxt, nxt_idx, params,
 ):  # fmt: skip
     """One executor update after a physics step.
 
@@ -112,7 +112,9 @@ def step_kernel(  # noqa: D417  # pragma: no cover - compiled
     docstring): ``late`` holds the actions whose (delayed) completion reaches the releases
     now, ``n_late`` of them; ``deliver_now`` delivers this step's completions at once (no
     communication latency); ``completed`` is an ``[A]`` buffer receiving this step's
-    completed actions (global indices); ``params`` the tolerances and mode codes (``P_*``).
+    completed actions (global indices); ``nxt`` ``[N, 2]`` / ``nxt_idx`` ``[N]`` cache each
+    robot's next action end point (refreshed when its next action changes); ``params`` the
+    tolerances and mode codes (``P_*``).
 
     Returns:
         ``(completions, newly_finished, moved)``: number of actions completed, robots that
@@ -139,6 +141,13 @@ def step_kernel(  # noqa: D417  # pragma: no cover - compiled
             continue
         if seg_end[i] >= 0:
             c0 = cur[i]
+            if nxt_idx[i] != c0:  # per-robot copy of the next end point: no random access
+                nxt[i, 0] = end_pos[c0, 0]
+                nxt[i, 1] = end_pos[c0, 1]
+                nxt_idx[i] = c0
+            remaining = (nxt[i, 0] - pos[i, 0]) * dirs[i, 0] + (nxt[i, 1] - pos[i, 1]) * dirs[i, 1]
+            if remaining > tol:
+                continue
             c = advance_passed(
                 pos[i, 0], pos[i, 1], c0, seg_end[i], end_pos, dirs[i, 0], dirs[i, 1], tol
             )
