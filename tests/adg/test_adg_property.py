@@ -21,21 +21,27 @@ STEPS = [(0, 0), (0, -1), (1, 0), (0, 1), (-1, 0)]
 def random_plans(draw):
     n = draw(st.integers(1, 4))
     starts = draw(st.lists(st.sampled_from(range(9)), min_size=n, max_size=n, unique=True))
+    model = draw(st.sampled_from(["standard", "rotation", "kinodynamic"]))
+    heads = draw(st.lists(st.integers(0, 3), min_size=n, max_size=n))
     paths = []
-    for s in starts:
+    for s, h in zip(starts, heads):
         x, y = s % 3, s // 3
-        cells, times, t = [(x, y)], [0], 0
+        cells, times, hs, t = [(x, y)], [0.0], [h], 0.0
         for _ in range(draw(st.integers(0, 6))):
-            dx, dy = draw(st.sampled_from(STEPS))
-            if 0 <= x + dx < 3 and 0 <= y + dy < 3:
-                x, y = x + dx, y + dy
-            t += 1
+            step = draw(st.sampled_from(range(5)))
+            dx, dy = STEPS[step]
+            if 0 <= x + dx < 3 and 0 <= y + dy < 3 and step:
+                x, y, h = x + dx, y + dy, step - 1  # drive forward
+            elif model != "standard":
+                h = draw(st.integers(0, 3))  # wait or turn in place
+            t += draw(st.sampled_from([0.5, 1.0, 2.25])) if model == "kinodynamic" else 1.0
             cells.append((x, y))
             times.append(t)
-        paths.append(RobotPath(cells, times))
-    heads = draw(st.lists(st.integers(0, 3), min_size=n, max_size=n))
+            hs.append(h)
+        paths.append(RobotPath(cells, times, None if model == "standard" else hs))
     split = draw(st.booleans())
-    return Plan(tuple(paths)), [p.cells[0].tolist() for p in paths], heads, split
+    plan = Plan(tuple(paths), model=model)
+    return plan, [p.cells[0].tolist() for p in paths], heads, split
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
