@@ -11,13 +11,17 @@ dense predecessor of ``q`` reaches that one through the location's visit order (
 before that robot arrived, or is an earlier action of the same robot), so reachability
 equals the dense graph's for valid plans. Candidate edges between the same pair of robots
 that are implied by another such edge plus type-1 order are dropped (the transitive
-reduction along the two robots' action chains). The dense count is computed by counting
-with binary searches, never materialising the pairs.
+reduction along the two robots' action chains). The dense count comes from the same binary
+searches (minus each robot's pairs with itself, counted in one sort), never materialising
+the pairs.
 
 Every edge goes from an action to one with an equal or later planned time, so a cycle can
 only run through actions that share one planned time: the cycle check only has to sort
 topologically the (small) sub-graph of equal-time edges, with type-2 edges taken under the
 dense rule, so a cycle of the dense ADG is always reported.
+
+A robot occupies its final cell forever; a plan that puts another robot there afterwards
+cannot be ordered by any dependency and is rejected (:func:`_check_final_stays`).
 """
 
 from __future__ import annotations
