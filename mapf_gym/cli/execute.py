@@ -127,7 +127,9 @@ def result_text(result: ExecutionResult, extra: dict[str, Any] | None = None) ->
         lines.append("ADG features:")
         width = max(len(k) for k in result.features)
         for key, value in result.features.items():
-            shown = f"{value:.4g}" if isinstance(value, float) else str(value)
+            shown = str(value)
+            if isinstance(value, float):
+                shown = str(int(value)) if value.is_integer() else f"{value:.4g}"
             lines.append(f"  {key:<{width}}  {shown}")
     for key, value in (extra or {}).items():
         lines.append(f"{key}: {value}")
