@@ -46,6 +46,9 @@ class RobotModel:
         position_tolerance: distance to a target under which it counts as reached, metres.
         heading_tolerance: heading error under which a turn counts as finished, radians.
         rest_speed: speed under which the robot counts as at rest, m/s.
+        drive_alignment: largest heading error, radians, at which a driving robot moves
+            forward; beyond it, it first turns in place (forward motion and in-place
+            rotation only).
     """
 
     radius: float = 0.175
@@ -69,6 +72,7 @@ class RobotModel:
     position_tolerance: float = 0.02
     heading_tolerance: float = math.radians(1.0)
     rest_speed: float = 0.01
+    drive_alignment: float = math.radians(5.0)
 
     def __post_init__(self) -> None:
         positive = (
@@ -84,6 +88,7 @@ class RobotModel:
             "position_tolerance",
             "heading_tolerance",
             "rest_speed",
+            "drive_alignment",
         )
         for name in positive:
             value = getattr(self, name)

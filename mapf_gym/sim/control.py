@@ -9,7 +9,10 @@ Modes (``int8`` per robot):
       robot had when it entered HOLD.
     * :data:`TURN` (1): brake to rest and rotate in place to ``target_angle`` (rad).
     * :data:`DRIVE` (2): drive forward along the line towards ``target_pos`` (m) and come to
-      rest exactly on it. The speed reference is the largest speed from which the robot can
+      rest exactly on it. A robot facing more than ``drive_alignment`` away from the line
+      first turns in place. A robot at rest that can make no more progress along its line
+      (pushed off it, or past the target) starts a new line from where it is, so DRIVE
+      always ends at the target. The speed reference is the largest speed from which the robot can
       still stop at the target with the deceleration limit, ``min(v_max, position_kp * r,
       sqrt(2 b r))`` in its discrete-time form, where ``r`` is the remaining along-track
       distance. Moving the target further along the same line while driving just raises the
@@ -89,6 +92,8 @@ def _command_kernel(  # noqa: PLR0913  # pragma: no cover - compiled
     pkp = params[11]
     lkp = params[12]
     tol = params[13]
+    rest = params[14]
+    align = params[15]
     for i in range(pos.shape[0]):
         m = mode[i]
         if m < HOLD or m > DRIVE:
@@ -109,11 +114,13 @@ def _command_kernel(  # noqa: PLR0913  # pragma: no cover - compiled
                     # new line; one further along the same line keeps it
                     off = -math.sin(line[i]) * mx + math.cos(line[i]) * my
                     moved = abs(off) > tol
+            far = dx * dx + dy * dy > tol * tol
+            if not (fresh or moved) and far and v <= rest:
+                # at rest, not at the target, and no progress possible along the line (pushed
+                # off it, or past the target): start a new line from here, never get stuck
+                moved = (dx * unit[i, 0] + dy * unit[i, 1]) <= tol
             if fresh or moved:
-                if dx * dx + dy * dy > tol * tol:
-                    line[i] = math.atan2(dy, dx)
-                else:
-                    line[i] = theta
+                line[i] = math.atan2(dy, dx) if far else theta
                 unit[i, 0] = math.cos(line[i])
                 unit[i, 1] = math.sin(line[i])
             last_t[i, 0] = tpos[i, 0]
@@ -127,9 +134,11 @@ def _command_kernel(  # noqa: PLR0913  # pragma: no cover - compiled
             if abs(steer) > 1e-12:
                 ref -= math.atan(steer)
             v_ref = min(v_max, _stop_speed(along, decel, dt), pkp * max(along, 0.0))
-            off = abs(_wrap(line[i] - theta))
-            if off > 1e-3:  # drive slower when not facing the line (not at all beyond 90 deg)
-                v_ref *= max(math.cos(off), 0.0)
+            off = abs(_wrap(ref - theta))
+            if off > align:  # facing away: turn in place first
+                v_ref = 0.0
+            elif off > 1e-3:
+                v_ref *= math.cos(off)
         elif m == TURN:
             ref = tang[i]
         else:
@@ -212,6 +221,8 @@ class MotionController:
                 r.position_kp,
                 r.lateral_kp,
                 r.position_tolerance,
+                r.rest_speed,
+                r.drive_alignment,
             ],
             dtype=np.float64,
         )

@@ -138,12 +138,12 @@ def test_drive_corrects_a_sideways_push(lateral_kp):
             pushed = True
         v, w = ctrl.command(world.positions, world.angles, world.speeds, modes, target, [0.0])
         world.step(v, w)
-    lateral = abs(world.positions[0, 1] - 2.5)
-    if lateral_kp > 0:
-        assert lateral <= robot.position_tolerance
-        assert ctrl.at_target(world.positions, world.speeds, target)[0]
-    else:  # without cross-track correction the offset stays
-        assert lateral > 0.05
+    # DRIVE always ends on the target ...
+    assert ctrl.at_target(world.positions, world.speeds, target)[0]
+    if lateral_kp > 0:  # ... steering back onto the line on the way,
+        assert abs(world.angles[0]) < 0.05
+    else:  # ... or, without cross-track correction, by a final turn and a short drive
+        assert abs(world.angles[0]) > 1.0
 
 
 def test_bad_mode_and_shapes_raise():
@@ -186,3 +186,33 @@ def test_moves_finish_on_target_for_other_rates_and_gains(changes):
     t, _, _, _ = _run(world, ctrl, TURN, [[0, 0]], math.pi / 2, _turned(ctrl), max_steps=3000)
     if changes.get("heading_kp", 10.0) >= 10.0:
         assert abs(t - robot.turn_time(math.pi / 2)) <= 0.05 * robot.turn_time(math.pi / 2)
+
+
+@pytest.mark.parametrize("start_angle", [-math.pi / 2, math.pi])
+def test_drive_towards_a_target_off_the_heading_turns_first(start_angle):
+    world, ctrl = _one(pos=(1.5, 2.5), angle=start_angle)
+    target = [[3.5, 2.5]]
+    t, vs, _, angs = _run(world, ctrl, DRIVE, target, 0.0, _arrived(ctrl), max_steps=400)
+    turn = ROBOT.turn_time(start_angle)
+    assert t <= turn + ROBOT.move_time(2) + 1.0
+    # no forward motion while facing more than 90 degrees away from the target
+    away = np.abs(np.angle(np.exp(1j * angs[:, 0]))) > math.pi / 2 + 1e-9
+    assert np.all(vs[away, 0] == 0.0)
+
+
+def test_drive_recovers_when_pushed_past_the_target():
+    world, ctrl = _one()
+    modes = np.array([DRIVE], dtype=np.int8)
+    target = np.array([[1.5, 2.5]])
+    for k in range(400):
+        if 2.4 < world.time < 2.8:  # shove it forward during the final approach
+            world.apply_disturbance(velocity=np.array([[1.0, 0.0]]))
+        v, w = ctrl.command(world.positions, world.angles, world.speeds, modes, target, [0.0])
+        world.step(v, w)
+        if k == 40:
+            assert world.positions[0, 0] > 1.5 + 0.2  # really past it
+        if world.time > 3.0 and ctrl.at_target(world.positions, world.speeds, target)[0]:
+            break
+    else:
+        raise AssertionError("never got back to the target")
+    assert abs(abs(world.angles[0]) - math.pi) < 0.05  # it turned around and drove back
