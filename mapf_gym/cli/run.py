@@ -13,6 +13,7 @@ from pathlib import Path
 
 from mapf_gym.cli.common import add_json_flag
 from mapf_gym.cli.execute import add_execution_args, execute_and_report
+from mapf_gym.errors import NoSolutionError, PlannerTimeoutError
 
 DEFAULT_MAP, DEFAULT_SCEN, DEFAULT_AGENTS = "warehouse", "random-1", 100
 DEFAULT_PLANNER, DEFAULT_MODEL = "pp", "standard"
@@ -75,6 +76,11 @@ def _run(args: argparse.Namespace) -> int:
     if args.gif is None and args.html is None and not args.no_replay:
         args.html = DEFAULT_REPLAY
     plan = result.plan
+    if plan is None or result.status != "solved":
+        what = f"planner {args.planner!r} ({args.model} model) found no plan for {instance.name}"
+        if result.status == "timeout":
+            raise PlannerTimeoutError(f"{what} within {args.time_limit:g} s (--time-limit)")
+        raise NoSolutionError(f"{what}: status {result.status}")
     extra = {
         "map": instance.grid.name or str(args.map),
         "instance": instance.name,

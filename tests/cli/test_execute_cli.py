@@ -122,3 +122,25 @@ def test_run_with_no_arguments_is_the_main_job(tmp_path, monkeypatch, capsys):
     assert d["status"] == "completed" and d["robots"] == 100 and d["planner"] == "pp"
     assert d["map"].startswith("warehouse") and d["contacts"] == 0
     assert (tmp_path / "mapf-gym-run.html").stat().st_size > 10_000
+
+
+def test_run_reports_a_planner_without_plan(tmp_path, capsys):
+    corridor = GridMap.from_ascii("...", name="corridor")
+    write_map(corridor, tmp_path / "corridor.map")
+    write_scen(
+        Instance(corridor, [(0, 0), (2, 0)], [(2, 0), (0, 0)]), tmp_path / "c.scen", "corridor.map"
+    )
+    argv = [
+        "run",
+        "--map",
+        str(tmp_path / "corridor.map"),
+        "--scen",
+        str(tmp_path / "c.scen"),
+        "--agents",
+        "2",
+        "--time-limit",
+        "2",
+        "--no-replay",
+    ]
+    assert main(argv) == 2
+    assert "found no plan" in capsys.readouterr().err
