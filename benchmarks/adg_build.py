@@ -132,6 +132,7 @@ def main() -> None:
             largest = (adg, path.name)
     plan, inst = load(shared, shared / "smart-plans" / WAREHOUSE)
     sparse = best_time(lambda: build_adg(plan, inst), max(args.repeat, 5))
+    with_count = best_time(lambda: build_adg(plan, inst).num_type2_dense, max(args.repeat, 5))
     dense = best_time(lambda: dense_baseline(plan, inst), args.repeat)
     cpu = time.process_time()
     build_adg(plan, inst)
@@ -148,6 +149,7 @@ def main() -> None:
         f"  sparse build: {sparse * 1000:.1f} ms wall, best of {max(args.repeat, 5)} "
         f"({cpu * 1000:.1f} ms CPU in one more run; target < 500 ms)"
     )
+    print(f"  build + dense pair count (lazy, on first use): {with_count * 1000:.1f} ms wall")
     print(
         "  baseline that only materialises every dense pair (vectorised; no graph, no cycle "
         f"check): {dense * 1000:.1f} ms; sparse build / baseline = {sparse / dense:.2f}"

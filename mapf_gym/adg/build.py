@@ -155,25 +155,37 @@ def _reduce_pairs(src: np.ndarray, dst: np.ndarray, robot: np.ndarray, offsets: 
     return src[order], dst[order]
 
 
-def dense_type2_count(acts: ActionArrays, idx: _Index, rank: np.ndarray) -> int:
-    """Number of type-2 pairs under the full rule, counted without materialising them.
+def dense_pairs_any_robot(idx: _Index) -> int:
+    """Type-2 pairs of the full rule, including pairs of a robot with itself.
 
     For each action ``q``: the departures at ``q``'s end location with a planned time
-    ``<= q``'s (binary searches on the location-sorted departures), minus those of ``q``'s own
-    robot. The latter are counted in one sort of (robot, location, time) keys of departures
-    and arrivals together, departures first on ties.
+    ``<= q``'s, from the binary searches of the index.
+    """
+    return int((idx.upto - idx.loc_lo).sum())
+
+
+def own_robot_pairs(
+    robot: np.ndarray,
+    start_loc: np.ndarray,
+    end_loc: np.ndarray,
+    rank: np.ndarray,
+    num_ranks: int,
+    num_robots: int,
+) -> int:
+    """Pairs ``(p, q)`` of one robot with ``start_loc[p] == end_loc[q]`` and rank ``p <= q``.
+
+    Counted in one sort of (robot, location, time) keys of departures and arrivals together,
+    departures first on ties. :func:`dense_pairs_any_robot` minus this is the dense count.
     """
     if len(rank) == 0:
         return 0
-    total = int((idx.upto - idx.loc_lo).sum())
-    nr = idx.num_ranks
-    span = int(max(acts.start_loc.max(), acts.end_loc.max())) + 1
-    base = acts.robot * span
-    if (len(acts.offsets) * span + span) * nr * 2 < 2**62:
-        g_dep, g_arr = base + acts.start_loc, base + acts.end_loc
+    nr = num_ranks
+    span = int(max(start_loc.max(), end_loc.max())) + 1
+    base = robot * span
+    if (num_robots + 1) * span * nr * 2 < 2**62:
+        g_dep, g_arr = base + start_loc, base + end_loc
     else:  # compress (robot, location) pairs so that the keys fit in 64 bits
-        both = np.concatenate([base + acts.start_loc, base + acts.end_loc])
-        _, gid = np.unique(both, return_inverse=True)
+        _, gid = np.unique(np.concatenate([base + start_loc, base + end_loc]), return_inverse=True)
         g_dep, g_arr = np.split(gid.reshape(-1).astype(np.int64), 2)
     keys = np.sort(np.concatenate([(g_dep * nr + rank) * 2, (g_arr * nr + rank) * 2 + 1]))
     is_dep = (keys & 1) == 0
@@ -184,7 +196,7 @@ def dense_type2_count(acts: ActionArrays, idx: _Index, rank: np.ndarray) -> int:
     start[1:] = group[1:] != group[:-1]
     group_first = np.maximum.accumulate(np.where(start, np.arange(len(keys)), 0))
     own = before - before[group_first]
-    return total - int(own[~is_dep].sum())
+    return int(own[~is_dep].sum())
 
 
 def dense_equal_time_pairs(acts: ActionArrays, idx: _Index) -> tuple[np.ndarray, np.ndarray]:
@@ -373,14 +385,15 @@ def build_adg(plan: Plan, instance: Instance, *, split_moves: bool = True) -> AD
     idx = _Index(acts, rank, num_ranks)
     level = equal_time_levels(acts, idx, rank)
     src, dst = sparse_type2(acts, idx)
-    dense = dense_type2_count(acts, idx, rank)
+    dense = dense_pairs_any_robot(idx)
     grid = instance.grid
     return ADG(
         acts,
         type2_src=src,
         type2_dst=dst,
-        num_type2_dense=dense,
+        dense_any_robot=dense,
         time_rank=rank,
+        num_ranks=num_ranks,
         level=level,
         split_moves=split_moves,
         model=plan.model,

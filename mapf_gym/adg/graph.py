@@ -17,7 +17,9 @@ if TYPE_CHECKING:  # pragma: no cover
 
 def _csr(keys: np.ndarray, values: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Compressed rows: ``values`` grouped by ``keys`` (0..n-1), stable in input order."""
-    order = np.argsort(keys, kind="stable")
+    from mapf_gym.adg.build import _argsort_stable
+
+    order = _argsort_stable(keys)
     ptr = np.zeros(n + 1, dtype=np.int64)
     ptr[1:] = np.cumsum(np.bincount(keys, minlength=n))
     return ptr, values[order].astype(np.int64)
@@ -68,7 +70,8 @@ class ADG:
         *,
         type2_src: np.ndarray,
         type2_dst: np.ndarray,
-        num_type2_dense: int,
+        dense_any_robot: int,
+        num_ranks: int,
         time_rank: np.ndarray,
         level: np.ndarray,
         split_moves: bool,
@@ -102,7 +105,9 @@ class ADG:
         self.out_ptr = np.zeros(a + 1, dtype=np.int64)
         self.out_ptr[1:] = np.cumsum(np.bincount(self.type2_src, minlength=a))
         self.in_ptr, self.in_src = _csr(self.type2_dst, self.type2_src, a)
-        self.num_type2_dense = int(num_type2_dense)
+        self._dense_any_robot = int(dense_any_robot)
+        self._num_ranks = int(num_ranks)
+        self._dense: int | None = None
         self.time_rank = time_rank
         self.level = level
         self.split_moves = bool(split_moves)
@@ -121,6 +126,23 @@ class ADG:
     def num_type1_edges(self) -> int:
         """Type-1 edges: consecutive actions of each robot."""
         return int(self.num_actions - np.count_nonzero(np.diff(self.offsets)))
+
+    @property
+    def num_type2_dense(self) -> int:
+        """Type-2 pairs under the full rule (counted on first use, never materialised)."""
+        if self._dense is None:
+            from mapf_gym.adg.build import own_robot_pairs
+
+            own = own_robot_pairs(
+                self.robot,
+                self.start_loc,
+                self.end_loc,
+                self.time_rank,
+                self._num_ranks,
+                self.num_robots,
+            )
+            self._dense = self._dense_any_robot - own
+        return self._dense
 
     @property
     def num_type2_edges(self) -> int:
