@@ -39,6 +39,8 @@ ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"
 MAP = "warehouse-10-20-10-2-1"
 _FIRST = re.compile(r"\((\d+),(\d+),\d+\)")
+_CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
+_clock = time.perf_counter  # set by --clock: "cpu" ignores time stolen by other processes
 
 
 def plan_path(n: int) -> Path:
@@ -99,10 +101,10 @@ def bench_world(n: int, seconds: float, robot: RobotModel) -> dict:
     recorded = np.empty((steps,) + world._set_rec.shape)
     timed = 0.0
     for k in range(steps):
-        t0 = time.perf_counter()
+        t0 = _clock()
         v, w = ctrl.command(world.positions, world.angles, world.speeds, mode, target, target_angle)
         world.step(v, w)
-        timed += time.perf_counter() - t0
+        timed += _clock() - t0
         recorded[k] = world._set_rec
         # shuttle state machine (not timed: it stands in for the executor)
         arrived = (mode == DRIVE) & ctrl.at_target(world.positions, world.speeds, target)
@@ -155,13 +157,13 @@ def bench_bare_pymunk(n: int, robot: RobotModel, velocities: np.ndarray, start) 
     buf.set_float_buf(rec.reshape(-1))
     pdt = robot.physics_dt
     substeps = robot.physics_substeps
-    t0 = time.perf_counter()
+    t0 = _clock()
     for k in range(len(velocities)):
         rec[:] = velocities[k]
         pb.set_space_bodies(space, fields, buf)
         for _ in range(substeps):
             space.step(pdt)
-    wall = time.perf_counter() - t0
+    wall = _clock() - t0
     steps = len(velocities)
     return {"sim_per_wall": steps * robot.control_dt / wall, "ms_per_step": wall / steps * 1e3}
 
@@ -200,24 +202,24 @@ def bench_execution(n: int, robot: RobotModel, window: int) -> dict:
     from mapf_gym.execution import make_executor
 
     plan, instance = load_execution(n)
-    t0 = time.perf_counter()
+    t0 = _clock()
     ex = make_executor(plan, instance, robot)
-    setup = time.perf_counter() - t0
+    setup = _clock() - t0
     world = ex.world
     recorded = np.empty((window,) + world._set_rec.shape)
     start = (world.positions.copy(), world.angles.copy())
     k, window_time = 0, 0.0
-    t_run = time.perf_counter()
+    t_run = _clock()
     while True:
-        t_step = time.perf_counter()
+        t_step = _clock()
         done = ex.step()
         if k < window:
-            window_time += time.perf_counter() - t_step
+            window_time += _clock() - t_step
             recorded[k] = world._set_rec
         k += 1
         if done:
             break
-    run = time.perf_counter() - t_run
+    run = _clock() - t_run
     window = min(window, k)
     ft = ex.finish_times
     return {
@@ -234,10 +236,23 @@ def bench_execution(n: int, robot: RobotModel, window: int) -> dict:
         "start": start,
         "contacts": world.contacts,
         "min_separation": world.min_separation,
+        "executor": ex,
     }
 
 
-def report_execution(robots: list[int], robot: RobotModel, window: int = 2000) -> None:
+def time_window(ex, window: int) -> float:
+    """Reset the executor and time its first ``window`` control steps, ms per step."""
+    ex.reset()
+    t0 = _clock()
+    for _ in range(window):
+        if ex.step():
+            break
+    return (_clock() - t0) / window * 1e3
+
+
+def report_execution(
+    robots: list[int], robot: RobotModel, window: int = 2000, repeats: int = 3
+) -> None:
     """Print full-execution speed against a bare pymunk loop replaying the same motion."""
     warm_up_execution(robot)
     print()
@@ -248,8 +263,18 @@ def report_execution(robots: list[int], robot: RobotModel, window: int = 2000) -
     )
     for n in robots:
         ex = bench_execution(n, robot, window)
-        bare = bench_bare_pymunk(n, robot, ex["velocities"], ex["start"])
-        ratio = ex["window_ms_per_step"] / bare["ms_per_step"]
+        steps = len(ex["velocities"])
+        # best of `repeats` for both loops, alternating, so that a burst of load on a shared
+        # machine does not bias the ratio
+        exec_ms = ex["window_ms_per_step"]
+        bare_ms = bench_bare_pymunk(n, robot, ex["velocities"], ex["start"])["ms_per_step"]
+        for _ in range(repeats - 1):
+            exec_ms = min(exec_ms, time_window(ex["executor"], steps))
+            bare_ms = min(
+                bare_ms, bench_bare_pymunk(n, robot, ex["velocities"], ex["start"])["ms_per_step"]
+            )
+        bare = {"ms_per_step": bare_ms}
+        ratio = exec_ms / bare_ms
         print(
             f"{n:>6} {ex['status']:>9} {ex['aet']:>7.1f} {ex['sim_time']:>7.0f} "
             f"{ex['setup']:>7.2f} {ex['run']:>7.2f} {ex['sim_per_wall']:>7.0f} "
@@ -259,7 +284,7 @@ def report_execution(robots: list[int], robot: RobotModel, window: int = 2000) -
     print(
         f"(exec x = simulated s per wall s over the whole run, setup excluded; ratio = executor "
         f"time per control step / bare pymunk time per step over the first {window} steps, "
-        "the bare loop replaying the executor's body velocities)"
+        f"best of {repeats}, the bare loop replaying the executor's body velocities)"
     )
 
 
@@ -283,7 +308,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=60.0, help="simulated seconds")
     parser.add_argument("--substeps", type=int, default=None, help="physics substeps")
     parser.add_argument("--repeats", type=int, default=3, help="best of this many runs")
+    parser.add_argument(
+        "--clock",
+        choices=sorted(_CLOCKS),
+        default="wall",
+        help="wall: perf_counter; cpu: this process's CPU time (for a loaded machine)",
+    )
     args = parser.parse_args(argv)
+    global _clock
+    _clock = _CLOCKS[args.clock]
     if not plan_path(args.robots[0]).exists():
         print(f"shared data not found under {SHARED}", file=sys.stderr)
         return 2
@@ -305,7 +338,8 @@ def main(argv: list[str] | None = None) -> int:
         )
     print(
         f"(x = simulated s per wall s; {robot.control_rate:g} Hz control, "
-        f"{robot.physics_substeps} physics substep(s); ratio = world time / bare time)"
+        f"{robot.physics_substeps} physics substep(s); ratio = world time / bare time; "
+        f"{args.clock} clock)"
     )
     report_execution(args.robots, robot)
     return 0
