@@ -12,9 +12,11 @@ onto the drive direction, passes the move's end point; a turn once the controlle
 done. Completions reach the other robots' releases after the communication latency of the
 uncertainty model (the robot itself carries on at once).
 
-The per-step work is vectorised over robots: only robots whose state changes (an action
-completed, new actions released, waiting to come to rest before a turn) are re-planned,
-with numpy over just those robots.
+The per-step work is one compiled pass over the robots (:mod:`mapf_gym.execution.kernels`):
+only robots whose state changes (an action completed, new actions released, waiting to come
+to rest before a turn) are re-planned, and releases are kept by a vectorised
+:class:`~mapf_gym.execution.release.ReleaseState` over the ADG's type-2 edges (the same
+semantics as :class:`mapf_gym.adg.ADGTracker`, without a Python call per completion).
 
 Policy hook: :meth:`ADGExecutor.step` accepts a per-robot ``speed_scale`` (multiplies the
 commanded linear and angular speeds) and a ``hold`` mask (a held robot is commanded to
@@ -37,9 +39,6 @@ from mapf_gym.execution.release import ReleaseState
 from mapf_gym.execution.segments import MOVE, TURN, check_actions, straight_runs
 from mapf_gym.execution.stall import describe_stall
 from mapf_gym.sim.trajectory import Trajectory
-
-# Controller modes (``mapf_gym.sim``): kept as plain ints so this module imports cheaply.
-_HOLD, _TURN, _DRIVE = 0, 1, 2
 
 
 def _controller_modes() -> tuple[int, int, int]:
