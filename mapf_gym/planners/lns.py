@@ -1,7 +1,8 @@
 """MAPF-LNS: anytime large neighbourhood search (Li et al. 2021), registered as ``"lns"``.
 
-The initial plan comes from prioritized planning (PP, random order; a new random order is tried
-when PP fails). Each iteration then
+The initial plan comes from prioritized planning (PP, random order; when a robot finds no path,
+e.g. walled in by robots parked at their goals, it moves to the front of the order and PP
+reruns). Each iteration then
 
 1. picks a destroy heuristic (``random``, ``agent``-based or ``intersection``; see
    :mod:`~mapf_gym.planners.lns_neighbourhoods`) by adaptive roulette (ALNS weights with a
@@ -42,7 +43,7 @@ from mapf_gym.planners.lns_neighbourhoods import (
     random_neighbourhood,
 )
 from mapf_gym.planners.models import GridModel, MAPFModel
-from mapf_gym.planners.pp import plan_in_order, unreachable_robot
+from mapf_gym.planners.pp import unreachable_robot
 from mapf_gym.planners.registry import register
 from mapf_gym.planners.search import FOUND, INFEASIBLE, GridSolver
 
@@ -60,6 +61,8 @@ class LNS(Planner):
         decay: ALNS weight decay per non-improving iteration, in [0, 1).
         max_iterations: stop after this many destroy-and-repair iterations (``None``: run
             until the time limit or the lower bound).
+        expansion_limit: node budget of each single-robot search (initial plan and repairs);
+            a search over budget counts as a failure (``None``: unlimited).
     """
 
     anytime = True
@@ -72,6 +75,7 @@ class LNS(Planner):
         reaction: float = 0.01,
         decay: float = 0.01,
         max_iterations: int | None = None,
+        expansion_limit: int | None = 200_000,
     ):
         if neighbourhood_size < 2:
             raise ConfigError(f"neighbourhood_size must be >= 2, got {neighbourhood_size}")
@@ -80,6 +84,8 @@ class LNS(Planner):
             raise ConfigError(f"unknown LNS heuristics {bad}; choose from {HEURISTICS}")
         if max_iterations is not None and max_iterations < 0:
             raise ConfigError(f"max_iterations must be >= 0, got {max_iterations}")
+        if expansion_limit is not None and expansion_limit < 1:
+            raise ConfigError(f"expansion_limit must be >= 1, got {expansion_limit}")
         AdaptiveWeights(1, reaction, decay)  # validates the factors
         self.neighbourhood_size = int(neighbourhood_size)
         self.heuristics = tuple(heuristics)
@@ -87,6 +93,7 @@ class LNS(Planner):
         self.reaction = float(reaction)
         self.decay = float(decay)
         self.max_iterations = max_iterations
+        self.expansion_limit = expansion_limit
 
     # ------------------------------------------------------------------ run
     def run_iter(
@@ -123,17 +130,34 @@ class LNS(Planner):
         state.weights = weights.weights.tolist()
         return state.result()
 
-    @staticmethod
     def _initial(
-        solver: GridSolver, n: int, timer: Timer, rng: np.random.Generator
+        self, solver: GridSolver, n: int, timer: Timer, rng: np.random.Generator
     ) -> tuple[list[GridPath] | None, int]:
-        """PP with random orders until one succeeds (or the time runs out)."""
+        """PP from a random order; a robot that finds no path moves to the front and PP reruns.
+
+        Each single-robot search gets ``expansion_limit`` expansions, so a robot walled in by
+        parked robots fails fast instead of proving it over the whole space-time graph.
+        """
+        order = rng.permutation(n).tolist()
         tries = 0
         while not timer.expired():
             tries += 1
-            paths, _, _ = plan_in_order(solver, rng.permutation(n), n, timer.deadline)
-            if paths is not None:
+            table = solver.new_table()
+            paths: list[Any] = [None] * n
+            failed = -1
+            for agent in order:
+                out = solver.plan(
+                    agent, table, deadline=timer.deadline, max_expansions=self.expansion_limit
+                )
+                if out.status != FOUND:
+                    failed = agent
+                    break
+                paths[agent] = out.path
+                table.reserve(out.path)
+            if failed < 0:
                 return paths, tries
+            order.remove(failed)
+            order.insert(0, failed)
         return None, tries
 
 
@@ -211,7 +235,10 @@ class _State:
         new: dict[int, GridPath] = {}
         total, status = 0, FOUND
         for a in rng.permutation(group).tolist():
-            out = self.solver.plan(a, self.table, deadline=self.timer.deadline)
+            out = self.solver.plan(
+                a, self.table, deadline=self.timer.deadline,
+                max_expansions=self.lns.expansion_limit,
+            )  # fmt: skip
             if out.status != FOUND:
                 status = out.status
                 break
@@ -222,7 +249,9 @@ class _State:
                 status = "worse"
                 break
         if status != FOUND:
-            key = {INFEASIBLE: "repair_failed", "worse": "rejected"}.get(status, "interrupted")
+            key = "rejected" if status == "worse" else "repair_failed"
+            if status not in ("worse", INFEASIBLE) and self.timer.expired():
+                key = "interrupted"
             self.counts[key] += 1
             for p in new.values():
                 self.table.release(p)
