@@ -227,20 +227,23 @@ class CBSSearch:
         g = node.g - node.paths[agent].arrival + path.arrival
         conflicts = [c for c in node.conflicts if agent not in (c.a, c.b)]
         conflicts.extend(self._conflicts_of(paths, agent))
-        conflicts.sort(key=lambda c: (c.time, c.a, c.b))
+        conflicts.sort(key=lambda c: (c.time, c.a, c.b, c.kind, c.cell, c.cell2, c.t_a))
         kid = Node(paths, all_cons, g, max(node.f, g), conflicts, node.depth + 1)
         kid.mdds = {a: m for a, m in node.mdds.items() if a != agent}
         kid.types = {c: t for c, t in node.types.items() if agent not in (c.a, c.b)}
         return kid, status
 
     def _conflicts_of(self, paths: list[GridPath], agent: int) -> list[Conflict]:
+        """Every conflict of robot ``agent``'s path with the others (one batched scan)."""
         self.index.sync(paths)
         others, _ = self.index.conflicting(agent)
+        if len(others) == 0:
+            return []
+        ids = [agent, *others.tolist()]
         out = []
-        for j in others.tolist():
-            for c in find_conflicts([paths[agent].cells, paths[j].cells], self.low.k):
-                a, b = (agent, j) if c.a == 0 else (j, agent)
-                out.append(Conflict(c.kind, a, b, c.cell, c.cell2, c.t_a, c.t_b))
+        for c in find_conflicts([paths[i].cells for i in ids], self.low.k):
+            if c.a == 0 or c.b == 0:
+                out.append(Conflict(c.kind, ids[c.a], ids[c.b], c.cell, c.cell2, c.t_a, c.t_b))
         return out
 
     # --------------------------------------------------------- classification
