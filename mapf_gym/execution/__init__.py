@@ -8,12 +8,13 @@ step by step (environments, learned policies) use :class:`ADGExecutor` directly,
 
 from mapf_gym.execution.executor import ADGExecutor
 from mapf_gym.execution.result import STATUSES, ExecutionResult
-from mapf_gym.execution.runner import execute, make_executor, run_executor
+from mapf_gym.execution.runner import collect_result, execute, make_executor, run_executor
 
 __all__ = [
     "ADGExecutor",
     "ExecutionResult",
     "STATUSES",
+    "collect_result",
     "execute",
     "make_executor",
     "run_executor",

@@ -85,8 +85,22 @@ def run_executor(
     step = ex.step
     while not step():
         pass
-    wall = _time.perf_counter() - start
+    return collect_result(ex, wall_time=_time.perf_counter() - start, seed=seed)
+
+
+def collect_result(ex: ADGExecutor, *, wall_time: float, seed: int = 0) -> ExecutionResult:
+    """The :class:`ExecutionResult` of an executor's run so far (e.g. after stepping it).
+
+    Args:
+        ex: the executor; while it is still running, the status is reported as
+            ``"timeout"`` (it has not finished by its current time).
+        wall_time: wall-clock seconds to report.
+        seed: the seed to report.
+    """
     w = ex.world
+    message = ex.message
+    if ex.status is None:
+        message = f"stopped while running, at t = {w.time:.1f} s"
     return ExecutionResult(
         status=ex.status or "timeout",
         finish_times=ex.finish_times,
@@ -94,11 +108,11 @@ def run_executor(
         wall_contacts=int(w.wall_contacts),
         min_separation=float(w.min_separation),
         sim_time=float(w.time),
-        wall_time=wall,
+        wall_time=float(wall_time),
         steps=ex.steps,
         num_actions=int(ex.adg.num_actions),
         features=dict(ex.adg.features()),
-        message=ex.message,
+        message=message,
         stalled_robots=ex.stalled_robots,
         seed=seed,
         trajectory=ex.trajectory(),

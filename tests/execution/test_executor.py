@@ -234,3 +234,19 @@ def test_stall_not_hidden_by_disturbance_jitter():
     while not ex.step(hold=np.array([True, False])):
         pass
     assert ex.status == "stalled" and ex.time < 30.0
+
+
+def test_collect_result_of_a_stepped_executor():
+    from mapf_gym.execution import collect_result
+
+    inst = _row_instance([(0, 0)], [(3, 0)], [1])
+    ex = make_executor(Plan.from_cell_paths([[(0, 0), (1, 0), (2, 0), (3, 0)]]), inst)
+    for _ in range(10):
+        ex.step()
+    partial = collect_result(ex, wall_time=0.0)
+    assert partial.status == "timeout" and "while running" in partial.message
+    assert partial.num_finished == 0 and partial.sim_time == pytest.approx(1.0)
+    while not ex.step():
+        pass
+    done = collect_result(ex, wall_time=0.1, seed=5)
+    assert done.completed and done.seed == 5 and done.aet == pytest.approx(7.25, abs=0.3)
