@@ -246,12 +246,16 @@ class ADGExecutor:
         w = self.world
         mode = self._mode
         if hold is not None:
-            mode = np.where(np.asarray(hold, dtype=bool), np.int8(self._hold_mode), mode)
+            held = self._per_robot(hold, bool, "hold")
+            mode = np.where(held, np.int8(self._hold_mode), mode)
         v_cmd, w_cmd = self.controller.command(
             w.positions, w.angles, w.speeds, mode, self._target_pos, self._target_angle
         )
         if speed_scale is not None:
-            scale = np.clip(np.asarray(speed_scale, dtype=np.float64), 0.0, 1.0)
+            scale = self._per_robot(speed_scale, np.float64, "speed_scale")
+            if np.isnan(scale).any():
+                raise ConfigError("speed_scale must not contain nan")
+            scale = np.clip(scale, 0.0, 1.0)
             v_cmd, w_cmd = v_cmd * scale, w_cmd * scale
         w.step(v_cmd, w_cmd)
         self._steps += 1
@@ -272,6 +276,12 @@ class ADGExecutor:
         self._record()
         self._check_end(nc > 0 or moved)
         return self._status is not None
+
+    def _per_robot(self, value: Any, dtype: Any, name: str) -> np.ndarray:
+        arr = np.asarray(value, dtype=dtype)
+        if arr.shape != (self.num_robots,):
+            raise ConfigError(f"{name} must have shape ({self.num_robots},), got {arr.shape}")
+        return arr
 
     def _queue(self, completed: np.ndarray) -> None:
         """Hold completions back for their communication latency."""

@@ -250,3 +250,14 @@ def test_collect_result_of_a_stepped_executor():
         pass
     done = collect_result(ex, wall_time=0.1, seed=5)
     assert done.completed and done.seed == 5 and done.aet == pytest.approx(7.25, abs=0.3)
+
+
+def test_policy_hook_rejects_wrong_shapes():
+    from mapf_gym.errors import ConfigError
+
+    inst = _row_instance([(0, 0)], [(3, 0)], [1])
+    ex = make_executor(Plan.from_cell_paths([[(0, 0), (1, 0), (2, 0), (3, 0)]]), inst)
+    with pytest.raises(ConfigError, match="hold"):
+        ex.step(hold=np.array([True, False]))
+    with pytest.raises(ConfigError, match="speed_scale"):
+        ex.step(speed_scale=np.array([np.nan]))
