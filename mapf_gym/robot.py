@@ -40,7 +40,7 @@ class RobotModel:
         speed_kd: speed PID derivative gain, (m/s^2) per (m/s^2).
         position_kp: position loop gain for the final approach, (m/s) per m: the speed
             reference is at most ``position_kp * remaining`` (default 10 = the control rate,
-            so the last step lands on the target).
+            so the last step lands on the target; 0 disables the cap).
         lateral_kp: cross-track correction gain, rad of heading-reference offset per m of
             lateral error (``atan``-limited, faded in with speed).
         position_tolerance: distance to a target under which it counts as reached, metres.

@@ -55,12 +55,14 @@ DRIVE = 2
 """Mode: drive forward to ``target_pos`` and stop on it."""
 
 _NO_MODE = -1  # previous mode before the first command: forces a fresh start
+_TWO_PI = 2.0 * math.pi
+_INV_TWO_PI = 1.0 / _TWO_PI
 
 
 @njit(cache=True, inline="always")
 def _wrap(a: float) -> float:  # pragma: no cover - compiled
     """Wrap an angle to (-pi, pi]."""
-    return a + 2.0 * math.pi * math.floor((math.pi - a) / (2.0 * math.pi))
+    return a + _TWO_PI * math.floor((math.pi - a) * _INV_TWO_PI)
 
 
 @njit(cache=True, inline="always")
@@ -94,6 +96,14 @@ def _command_kernel(  # noqa: PLR0913  # pragma: no cover - compiled
     tol = params[13]
     rest = params[14]
     align = params[15]
+    inv_dt = 1.0 / dt
+    inv_vmax = 1.0 / v_max
+    half = 0.5 * decel * dt  # _stop_speed(d) >= v_max and pkp * d >= v_max beyond this:
+    cruise_from = ((v_max + half) ** 2 - half * half) / (2.0 * decel)
+    if pkp > 0.0:
+        cruise_from = max(cruise_from, v_max / pkp)
+    else:
+        pkp = math.inf  # position_kp = 0: no final-approach cap
     for i in range(pos.shape[0]):
         m = mode[i]
         if m < HOLD or m > DRIVE:
@@ -130,28 +140,33 @@ def _command_kernel(  # noqa: PLR0913  # pragma: no cover - compiled
             along = dx * ux + dy * uy
             lateral = uy * dx - ux * dy  # n . (pos - target), n = u rotated by +90 deg
             ref = line[i]
-            steer = lkp * lateral * min(max(v / v_max, 0.0), 1.0)
+            steer = lkp * lateral * min(max(v * inv_vmax, 0.0), 1.0)
             if abs(steer) > 1e-12:
                 ref -= math.atan(steer)
-            v_ref = min(v_max, _stop_speed(along, decel, dt), pkp * max(along, 0.0))
-            off = abs(_wrap(ref - theta))
+            if along <= 0.0:
+                v_ref = 0.0
+            elif along >= cruise_from:  # far away: the stopping curve is above top speed
+                v_ref = v_max
+            else:
+                v_ref = min(v_max, _stop_speed(along, decel, dt), pkp * along)
+            e = _wrap(ref - theta)
+            off = abs(e)
             if off > align:  # facing away: turn in place first
                 v_ref = 0.0
             elif off > 1e-3:
                 v_ref *= math.cos(off)
         elif m == TURN:
-            ref = tang[i]
+            e = _wrap(tang[i] - theta)
         else:
             if fresh:
                 hold[i] = theta
-            ref = hold[i]
+            e = _wrap(hold[i] - theta)
         # ---- heading PID with no-overshoot clamp ----
-        e = _wrap(ref - theta)
         if fresh:
             h_int[i] = 0.0
             h_prev[i] = e
-        w = hkp * e + hki * h_int[i] + hkd * (e - h_prev[i]) / dt
-        cap = abs(e) / dt
+        w = hkp * e + hki * h_int[i] + hkd * (e - h_prev[i]) * inv_dt
+        cap = abs(e) * inv_dt
         if alpha < math.inf:
             cap = min(cap, _stop_speed(abs(e), alpha, dt))
         cap = min(cap, w_max)
@@ -167,7 +182,7 @@ def _command_kernel(  # noqa: PLR0913  # pragma: no cover - compiled
         if fresh:
             s_int[i] = 0.0
             s_prev[i] = es
-        acc = skp * es + ski * s_int[i] + skd * (es - s_prev[i]) / dt
+        acc = skp * es + ski * s_int[i] + skd * (es - s_prev[i]) * inv_dt
         # The reference is a hard ceiling (it is the stopping curve): above it the robot
         # brakes straight to it (the World applies the deceleration limit); below it the PID
         # accelerates towards it without crossing it.

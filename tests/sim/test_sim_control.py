@@ -165,6 +165,7 @@ def test_bad_mode_and_shapes_raise():
         {"speed_kp": 40.0, "speed_ki": 5.0, "speed_kd": 0.1},
         {"max_speed": 1.0, "max_acceleration": 1.0, "max_deceleration": 0.5},
         {"max_angular_acceleration": 2.0},
+        {"position_kp": 0.0},
     ],
     ids=str,
 )
