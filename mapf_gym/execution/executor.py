@@ -34,6 +34,7 @@ import numpy as np
 from mapf_gym.aliases import HEADING_ANGLES
 from mapf_gym.errors import ConfigError
 from mapf_gym.execution import kernels as K
+from mapf_gym.execution.latency import LatencyQueue, has_latency
 from mapf_gym.execution.recording import TrajectoryRecorder
 from mapf_gym.execution.release import ReleaseState
 from mapf_gym.execution.segments import MOVE, TURN, check_actions, straight_runs
@@ -200,7 +201,8 @@ class ADGExecutor:
         seed = self.rng if self.uncertainty is not None else None
         self.world.reset(self._start_positions.copy(), angles, seed=seed)
         self.controller.reset()
-        self._latency = self.uncertainty is not None and _has_latency(self.uncertainty)
+        self._latency = has_latency(self.uncertainty)
+        self._late = LatencyQueue(self.uncertainty)
         self._releases.reset()
         self._cur = self._first.copy()
         self._seg_end = np.full(n, -1, dtype=np.int64)
@@ -211,8 +213,6 @@ class ADGExecutor:
         self._settle = np.zeros(n, dtype=bool)
         self._finished = np.zeros(n, dtype=bool)
         self._finish_times = np.full(n, math.nan)
-        self._q_due = np.zeros(0)
-        self._q_act = np.zeros(0, dtype=np.int64)
         self._steps = 0
         self._status: str | None = None
         self._message = ""
@@ -221,7 +221,6 @@ class ADGExecutor:
         self._last_progress = 0.0
         if self._recorder is not None:
             self._recorder.clear()
-        self._q_next = math.inf
         self._changed = np.zeros(n, dtype=bool)
         self._nxt = np.zeros((n, 2))
         self._nxt_idx = np.full(n, -1, dtype=np.int64)
@@ -259,7 +258,10 @@ class ADGExecutor:
             v_cmd, w_cmd = v_cmd * scale, w_cmd * scale
         w.step(v_cmd, w_cmd)
         self._steps += 1
-        late, n_late = self._due_deliveries()
+        late = self._late.pop_due(w.time) if self._latency else None
+        if late is None:
+            late = self._no_actions
+        n_late = len(late)
         r = self._releases
         nc, n_fin, moved = K.step_kernel(
             w.positions, w.angles, w.speeds, w.angular_speeds, float(w.time), self._anchor,
@@ -271,7 +273,7 @@ class ADGExecutor:
             not self._latency, self._completed, self._nxt, self._nxt_idx, self._params,
         )  # fmt: skip
         if nc and self._latency:
-            self._queue(self._completed[:nc].copy())
+            self._late.push(w.time, self._completed[:nc].copy())
         self._num_finished += n_fin
         self._record()
         self._check_end(nc > 0 or moved)
@@ -282,23 +284,6 @@ class ADGExecutor:
         if arr.shape != (self.num_robots,):
             raise ConfigError(f"{name} must have shape ({self.num_robots},), got {arr.shape}")
         return arr
-
-    def _queue(self, completed: np.ndarray) -> None:
-        """Hold completions back for their communication latency."""
-        delay = np.asarray(self.uncertainty.release_delay(len(completed)), dtype=np.float64)
-        self._q_due = np.concatenate([self._q_due, self.world.time + np.maximum(delay, 0.0)])
-        self._q_act = np.concatenate([self._q_act, completed])
-        self._q_next = float(self._q_due.min())
-
-    def _due_deliveries(self) -> tuple[np.ndarray, int]:
-        """Late completions that reach the releases now."""
-        if not self._latency or self.world.time + 1e-9 < self._q_next:
-            return self._no_actions, 0
-        due = self._q_due <= self.world.time + 1e-9
-        acts = np.ascontiguousarray(self._q_act[due])
-        self._q_due, self._q_act = self._q_due[~due], self._q_act[~due]
-        self._q_next = float(self._q_due.min()) if len(self._q_due) else math.inf
-        return acts, len(acts)
 
     def _replan_all(self) -> None:
         """Choose every robot's mode and target from scratch (at reset)."""
@@ -422,14 +407,3 @@ class ADGExecutor:
     def trajectory(self) -> Trajectory | None:
         """The recorded motion (``None`` when not recording)."""
         return None if self._recorder is None else self._recorder.trajectory()
-
-
-def _has_latency(model: Any) -> bool:
-    """Whether an uncertainty model delays releases (a latency model, or a custom one)."""
-    from mapf_gym.sim import uncertainty as u
-
-    if isinstance(model, u.Composite):
-        return any(_has_latency(p) for p in model.parts)
-    if isinstance(model, u.CommunicationLatency):
-        return model.mean > 0 or model.jitter > 0
-    return type(model).release_delay is not u.Uncertainty.release_delay
