@@ -151,8 +151,8 @@ class CBS(Planner):
     def _stats(search: CBSSearch, pairs: _PairWeights, root_soc: int) -> dict[str, Any]:
         return {
             **search.low.solver.stats(),
-            "high_level_expanded": search.expanded,
-            "high_level_generated": search.generated,
+            "high_level_nodes": search.expanded,
+            "generated_nodes": search.generated,
             "bypasses": search.bypasses,
             "lower_bound": search.lower_bound(),
             "root_soc": root_soc,
