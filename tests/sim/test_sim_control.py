@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from mapf_gym.errors import ConfigError
 from mapf_gym.maps.grid import GridMap
@@ -217,3 +219,48 @@ def test_drive_recovers_when_pushed_past_the_target():
     else:
         raise AssertionError("never got back to the target")
     assert abs(abs(world.angles[0]) - math.pi) < 0.05  # it turned around and drove back
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    heading=st.integers(0, 3),
+    cells=st.integers(1, 3),
+    extend=st.integers(0, 2),
+    extend_at=st.floats(0.1, 0.9),
+)
+def test_property_drive_arrives_in_kinematic_time(heading, cells, extend, extend_at):
+    """Any straight drive, optionally extended mid-way, ends on target in ~kinematic time."""
+    from mapf_gym.aliases import HEADING_ANGLES, HEADING_STEPS
+
+    grid = GridMap(np.ones((11, 11), dtype=bool))
+    world = World(grid, ROBOT)
+    start = np.array([5.5, 5.5])
+    world.reset(start[None], HEADING_ANGLES[heading][None])
+    ctrl = MotionController(ROBOT, 1)
+    step = HEADING_STEPS[heading].astype(float)
+    target = (start + cells * step)[None]
+    final = (start + (cells + extend) * step)[None]
+    modes = np.array([DRIVE], dtype=np.int8)
+    speeds = []
+    for _ in range(400):
+        travelled = float(np.dot(world.positions[0] - start, step))
+        if extend and travelled >= extend_at * cells:
+            target = final
+        v, w = ctrl.command(world.positions, world.angles, world.speeds, modes, target, [0.0])
+        world.step(v, w)
+        speeds.append(float(world.speeds[0]))
+        if target is final and ctrl.at_target(world.positions, world.speeds, final)[0]:
+            break
+        if not extend and ctrl.at_target(world.positions, world.speeds, target)[0]:
+            break
+    else:
+        raise AssertionError("did not arrive")
+    # never slower than stopping at the first target and starting again, never much faster
+    # than the whole distance in one go
+    one_go = ROBOT.move_time(cells + extend)
+    two_moves = ROBOT.move_time(cells) + (ROBOT.move_time(extend) if extend else 0.0)
+    assert one_go * 0.98 <= world.time <= two_moves * 1.05 + 0.2
+    if not extend:
+        assert abs(world.time - one_go) <= 0.05 * one_go
+    moving = np.array(speeds) > ROBOT.rest_speed  # no stop before the end
+    assert moving[: np.argmin(moving)].all() and not moving[np.argmin(moving) :].any()
