@@ -232,7 +232,12 @@ class Composite(Uncertainty):
     def reset(self, rng: np.random.Generator, num_robots: int) -> None:
         """Reset every part with its own child generator."""
         super().reset(rng, num_robots)
-        for part, child in zip(self.parts, rng.spawn(len(self.parts))):
+        if hasattr(rng, "spawn"):  # numpy >= 1.25
+            children = rng.spawn(len(self.parts))
+        else:
+            seeds = rng.integers(0, 2**63, size=len(self.parts))
+            children = [np.random.default_rng(int(s)) for s in seeds]
+        for part, child in zip(self.parts, children):
             part.reset(child, num_robots)
 
     def apply(
