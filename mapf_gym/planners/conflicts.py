@@ -101,7 +101,8 @@ def _vertex_scan(agent, cell, start, end, k, limit):
     return out[:m]
 
 
-def _edge_conflicts(paths: Sequence[np.ndarray]) -> list[Conflict]:
+def _edge_rows(paths: Sequence[np.ndarray]) -> np.ndarray:
+    """Swap conflicts as int rows ``(a, b, u, v, t)``: ``a`` moves ``u -> v`` leaving at ``t``."""
     keys, agents, frm = [], [], []
     for i, p in enumerate(paths):
         p = np.asarray(p, dtype=np.int64)
@@ -110,27 +111,66 @@ def _edge_conflicts(paths: Sequence[np.ndarray]) -> list[Conflict]:
         keys.append(np.stack([j, np.minimum(a, b), np.maximum(a, b)], axis=1))
         agents.append(np.full(len(j), i, np.int64))
         frm.append(a)
+    empty = np.zeros((0, 5), np.int64)
     if not keys:
-        return []
+        return empty
     key, agent, src = np.concatenate(keys), np.concatenate(agents), np.concatenate(frm)
-    order = np.lexsort((key[:, 2], key[:, 1], key[:, 0]))
+    if len(key) < 2:
+        return empty
+    order = np.lexsort((agent, key[:, 2], key[:, 1], key[:, 0]))
     key, agent, src = key[order], agent[order], src[order]
     equal = np.all(key[1:] == key[:-1], axis=1)
-    out = []
-    # groups of equal (time, edge) keys: every pair crossing in opposite directions conflicts
-    for j in np.flatnonzero(equal & ~np.concatenate(([False], equal[:-1]))).tolist():
-        end = j + 1
-        while end < len(key) - 1 and equal[end]:
-            end += 1
-        for x in range(j, end + 1):
-            for y in range(x + 1, end + 1):
-                if src[x] != src[y]:
-                    t, u = int(key[x, 0]), int(src[x])
-                    v = int(key[x, 1] + key[x, 2] - u)
-                    a, b = sorted((int(agent[x]), int(agent[y])))
-                    u, v = (u, v) if a == int(agent[x]) else (v, u)
-                    out.append(Conflict("edge", a, b, u, v, t, t))
-    return out
+    first = np.flatnonzero(equal & ~np.concatenate(([False], equal[:-1])))
+    ends = np.flatnonzero(equal & ~np.concatenate((equal[1:], [False]))) + 1
+    pairs_x, pairs_y = [], []
+    two = ends - first == 1
+    pairs_x.append(first[two])
+    pairs_y.append(ends[two])
+    for j, e in zip(first[~two].tolist(), ends[~two].tolist()):  # 3+ robots on one edge
+        for x in range(j, e + 1):
+            for y in range(x + 1, e + 1):
+                pairs_x.append(np.array([x]))
+                pairs_y.append(np.array([y]))
+    x, y = np.concatenate(pairs_x), np.concatenate(pairs_y)
+    x, y = x[src[x] != src[y]], y[src[x] != src[y]]
+    t, u = key[x, 0], src[x]
+    v = key[x, 1] + key[x, 2] - u
+    return np.stack([agent[x], agent[y], u, v, t], axis=1)
+
+
+def _edge_conflict(row: list[int]) -> Conflict:
+    a, b, u, v, t = row
+    if a > b:  # the lower index first: it moves v -> u
+        a, b, u, v = b, a, v, u
+    return Conflict("edge", a, b, u, v, t, t)
+
+
+def conflict_pairs(
+    paths: Sequence[np.ndarray], k: int = 0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every conflicting pair of robots and its earliest conflict time, without objects.
+
+    Returns:
+        ``(a, b, time)`` int arrays with ``a < b``, one entry per pair, sorted by pair.
+
+    >>> conflict_pairs([np.array([0, 1]), np.array([1, 0]), np.array([5, 1])])
+    (array([0, 0]), array([1, 2]), array([0, 1]))
+    """
+    if len(paths) < 2:
+        z = np.zeros(0, np.int64)
+        return z, z.copy(), z.copy()
+    agent, cell, start, end = _runs(paths)
+    rows = _vertex_scan(agent, cell, start, end, int(k), 10**9)
+    edges = _edge_rows(paths)
+    a = np.concatenate([rows[:, 0], edges[:, 0]])
+    b = np.concatenate([rows[:, 1], edges[:, 1]])
+    t = np.concatenate([np.minimum(rows[:, 3], rows[:, 4]), edges[:, 4]])
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    order = np.lexsort((t, hi, lo))
+    lo, hi, t = lo[order], hi[order], t[order]
+    keep = np.ones(len(lo), np.bool_)
+    keep[1:] = (lo[1:] != lo[:-1]) | (hi[1:] != hi[:-1])
+    return lo[keep], hi[keep], t[keep]
 
 
 def find_conflicts(
@@ -163,7 +203,7 @@ def find_conflicts(
                  int(r[3]), int(r[4]))
         for r in rows.tolist()
     ]  # fmt: skip
-    out.extend(_edge_conflicts(paths))
+    out.extend(_edge_conflict(r) for r in _edge_rows(paths).tolist())
     out.sort(key=lambda c: (c.time, c.a, c.b, c.kind))
     return out[:1] if first_only else out
 

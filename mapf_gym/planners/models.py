@@ -30,7 +30,7 @@ from mapf_gym.errors import ConfigError
 from mapf_gym.maps.grid import GridMap
 from mapf_gym.maps.instance import Instance
 from mapf_gym.plan.types import Plan, RobotPath
-from mapf_gym.planners.conflicts import Conflict, ConflictIndex, find_conflicts
+from mapf_gym.planners.conflicts import Conflict, ConflictIndex, conflict_pairs, find_conflicts
 from mapf_gym.planners.search import GridSolver, SingleAgentSolver
 
 
@@ -71,6 +71,17 @@ class MAPFModel(ABC):
     def warm_up(self) -> None:
         """Load compiled kernels once per process (called before a planner's clock starts)."""
         return None
+
+    def conflict_pairs(self, paths: Sequence[Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Conflicting pairs ``(a, b, time)`` (arrays, ``a < b``, earliest time per pair)."""
+        best: dict[tuple[int, int], float] = {}
+        for c in self.find_conflicts(paths):
+            pair = (min(c.a, c.b), max(c.a, c.b))
+            best[pair] = min(best.get(pair, c.time), c.time)
+        pairs = sorted(best)
+        return (np.array([p[0] for p in pairs], dtype=np.int64),
+                np.array([p[1] for p in pairs], dtype=np.int64),
+                np.array([best[p] for p in pairs]))  # fmt: skip
 
     def conflicting_agents(
         self, paths: Sequence[Any], agent: int, candidates: Sequence[int] | None = None
@@ -172,6 +183,10 @@ class GridModel(MAPFModel):
     def find_conflicts(self, paths: Sequence[Any], first_only: bool = False) -> list[Conflict]:
         """Vertex / k-robust / target / edge conflicts between :class:`GridPath` objects."""
         return find_conflicts([p.cells for p in paths], self.k, first_only=first_only)
+
+    def conflict_pairs(self, paths: Sequence[Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Conflicting pairs ``(a, b, time)`` of :class:`GridPath` objects (vectorised)."""
+        return conflict_pairs([p.cells for p in paths], self.k)
 
     def conflict_index(self, instance: Instance) -> ConflictIndex:
         """A :class:`ConflictIndex` over the instance's robots for per-robot queries."""

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from mapf_gym.errors import ConfigError
 from mapf_gym.maps.instance import Instance
 from mapf_gym.planners.base import Planner, PlanResult, Timer
 from mapf_gym.planners.constraints import ReservationSet
@@ -29,6 +30,9 @@ from mapf_gym.planners.models import MAPFModel
 from mapf_gym.planners.pp import unreachable_robot
 from mapf_gym.planners.registry import register
 from mapf_gym.planners.search import FOUND, TIMEOUT, SingleAgentSolver
+
+#: How a node's conflict to branch on is chosen.
+CONFLICT_CHOICES = ("latest", "earliest")
 
 
 def bits(mask: int) -> list[int]:
@@ -164,8 +168,11 @@ class PriorityBasedSearch(Planner):
 
     anytime = False
 
-    def __init__(self, cat: bool = True):
+    def __init__(self, cat: bool = True, conflict: str = "latest"):
+        if conflict not in CONFLICT_CHOICES:
+            raise ConfigError(f"conflict must be one of {CONFLICT_CHOICES}, got {conflict!r}")
         self.cat = bool(cat)
+        self.conflict = conflict
 
     def run(self, instance: Instance, model: MAPFModel, timer: Timer, seed: int) -> PlanResult:
         """Search for a conflict-free plan until the time limit."""
@@ -194,11 +201,11 @@ class PriorityBasedSearch(Planner):
         if timer.expired():
             return self.result("timeout", timer, model, seed, stats=stats())
         search.index.sync(root.paths)
-        for c in model.find_conflicts(root.paths):
-            a, b = min(c.a, c.b), max(c.a, c.b)
+        pairs = zip(*(x.tolist() for x in model.conflict_pairs(root.paths)))
+        for a, b, t in sorted(pairs, key=lambda r: (r[2], r[0], r[1])):
             root.cmask[a] |= 1 << b
             root.cmask[b] |= 1 << a
-            root.ctime[(a, b)] = min(root.ctime.get((a, b), c.time), c.time)
+            root.ctime[(a, b)] = t
         stack = [root]
         while stack:
             if timer.expired():
@@ -210,7 +217,10 @@ class PriorityBasedSearch(Planner):
                 return self.result("solved", timer, model, seed, paths=node.paths,
                                    instance=instance, stats=stats())  # fmt: skip
             ctime = node.ctime
-            a, b = min(ctime, key=ctime.__getitem__)
+            if self.conflict == "earliest":
+                a, b = min(ctime, key=ctime.__getitem__)
+            else:  # the most recently found conflict: those of the last replanned robot
+                a, b = next(reversed(ctime))
             children = []
             for hi, lo in ((a, b), (b, a)):
                 if node.below[lo] >> hi & 1:  # lo already above hi: would be a cycle
