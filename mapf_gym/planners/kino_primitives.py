@@ -184,10 +184,30 @@ class MotionPrimitives:
         for n in range(1, longest + 1):
             for j in range(1, n + 1):
                 self.tau[n, j] = self.robot.straight_time_at(j * size, n * size)
+        self.stable = self._stable_cells()
         self.tau_end = np.array([self.tau[n, n] for n in range(longest + 1)], dtype=np.float64)
         self.turn1 = float(self.robot.quarter_turns_time(1))
         self.turn2 = float(self.robot.quarter_turns_time(2))
         self._dist: dict[int, np.ndarray] = {}
+
+    def _stable_cells(self) -> np.ndarray:
+        """Per move length ``n``, how many leading cells keep their timing in longer moves.
+
+        ``stable[n] = s`` means cells ``1..s`` of an ``n``-cell move have the same occupancy
+        windows (``tau[., j - 1]`` to ``tau[., j + 1]``) in every longer move: before the
+        robot starts to brake its motion does not depend on the move's length, so a cell
+        that fits for one length fits for every longer one with the same departure.
+        """
+        tau = self.tau
+        longest = tau.shape[0] - 1
+        stable = np.zeros(longest + 1, dtype=np.int64)
+        for n in range(1, longest + 1):
+            same = np.all(tau[n:, : n + 1] == tau[n, : n + 1], axis=0)  # times 0..n
+            j = 0
+            while j + 1 <= n - 1 and same[j] and same[j + 2]:
+                j += 1
+            stable[n] = j
+        return stable
 
     @staticmethod
     def check_max_cells(max_cells: int | None) -> None:

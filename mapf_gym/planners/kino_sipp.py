@@ -103,25 +103,47 @@ def _fit(c, x, y, off, bs, be, sb_end, sb_owner, agent, eps):  # pragma: no cove
 
 
 @nb.njit(cache=True)
-def _earliest_move(c, step, n, t0, t_hi, tau, off, bs, be, sb_end, sb_owner, agent, eps):
+def _earliest_move(c, step, n, t0, t_hi, tau, off, bs, be, sb_end, sb_owner, agent, eps, j_first):
     """Earliest departure of an ``n``-cell move in ``[t0, t_hi]``, and its end interval.
 
-    Returns ``(departure, end cell's local safe interval)`` or ``(inf, -1)`` if none.
+    Cells ``1 .. j_first - 1`` are known to fit at departure ``t0``. Returns ``(departure,
+    end cell's local safe interval, pushed)`` or ``(inf, -1, True)`` if none; ``pushed``
+    tells whether the departure is later than ``t0``.
     """  # pragma: no cover - compiled
-    g = -1
+    j = j_first
+    pushed = False
     while t0 <= t_hi:
-        pushed = False
-        for j in range(1, n + 1):
-            x = t0 + tau[n, j - 1]
-            y = t0 + tau[n, j + 1] if j < n else t0 + tau[n, n]
-            ok, nx, g = _fit(c + j * step, x, y, off, bs, be, sb_end, sb_owner, agent, eps)
-            if not ok:
-                t0 = nx - tau[n, j - 1]
-                pushed = True
-                break
-        if not pushed:
-            return t0, g
-    return np.inf, -1
+        x = t0 + tau[n, j - 1]
+        y = t0 + tau[n, j + 1] if j < n else t0 + tau[n, n]
+        ok, nx, g = _fit(c + j * step, x, y, off, bs, be, sb_end, sb_owner, agent, eps)
+        if ok:
+            if j == n:
+                return t0, g, pushed
+            j += 1
+        else:  # wait longer; every cell must be checked again at the new departure
+            t0 = nx - tau[n, j - 1]
+            pushed = True
+            j = 1
+    return np.inf, -1, True
+
+
+@nb.njit(cache=True)
+def _dominated(c, h, enter, arrive, off, bs, be, gbase, closed, best):  # pragma: no cover
+    """Whether a move into ``c`` can improve no node of heading ``h``.
+
+    True when every safe interval of ``c`` that a move entering ``c`` at ``enter`` or later
+    (at rest at ``arrive`` or later) could end in is closed or already reached by ``arrive``.
+    """
+    lo = off[c]
+    hi = off[c + 1]
+    for i in range(lo, hi + 1):
+        gend = bs[i] if i < hi else np.inf
+        if gend < enter:
+            continue  # this interval is over before the robot could enter the cell
+        key = (gbase[c] + i - lo) * 4 + h
+        if not closed[key] and best[key] > arrive:
+            return False
+    return True
 
 
 @nb.njit(cache=True)
@@ -133,7 +155,7 @@ def _grow_f(a, n):  # pragma: no cover - compiled
 
 @nb.njit(cache=True)
 def sipp_search(
-    start, start_h, goal, agent, width, run, tau, turn1, turn2, hdist,
+    start, start_h, goal, agent, width, run, tau, stable, turn1, turn2, hdist,
     off, bs, be, sb_end, sb_owner, budget, eps,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Kinodynamic SIPP. Returns ``(code, nodes_f, nodes_i, expanded)``.
@@ -199,6 +221,8 @@ def sipp_search(
             return 0, out_f, out_i, expanded
         # successors: 3 turns, then straight moves of 1..run cells (one per end interval)
         nrun = run[c * 4 + h]
+        # cells 1..known of a move from here fit when departing at t (for any length)
+        known = 0
         for kind_n in range(3 + nrun):
             for rep in range(1 << 30):
                 if kind_n < 3:
@@ -222,12 +246,19 @@ def sipp_search(
                         break
                     if rep == 0:
                         t0 = t
+                    if _dominated(c2, h, t0 + tau[n, n - 1], t0 + tau[n, n], off, bs, be,
+                                  gbase, closed, best):  # fmt: skip
+                        break
                     t_hi = ge - eps - tau[n, 1]
-                    dep, g2 = _earliest_move(
-                        c, steps[h], n, t0, t_hi, tau, off, bs, be, sb_end, sb_owner, agent, eps
-                    )
+                    j_first = 1 if rep > 0 else min(known, n - 1) + 1
+                    dep, g2, pushed = _earliest_move(
+                        c, steps[h], n, t0, t_hi, tau, off, bs, be, sb_end, sb_owner, agent, eps,
+                        j_first,
+                    )  # fmt: skip
                     if g2 < 0:
                         break
+                    if rep == 0 and not pushed:
+                        known = stable[n]
                     t2 = dep + tau[n, n]
                     kind = 2
                     moved = n

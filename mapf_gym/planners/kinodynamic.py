@@ -126,7 +126,7 @@ class KinoSolver(SingleAgentSolver):
                 budget = min(budget, max(int(left * self.rate), 200))
             code, nodes_f, nodes_i, n = sipp_search(
                 self._starts[agent], self._heads[agent], goal, agent, self.width, prims.run,
-                prims.tau, prims.turn1, prims.turn2, hdist, off, bs, be, self._sb_end,
+                prims.tau, prims.stable, prims.turn1, prims.turn2, hdist, off, bs, be, self._sb_end,
                 self._sb_owner, budget, EPS,
             )  # fmt: skip
             total += n
