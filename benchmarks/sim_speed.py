@@ -2,8 +2,10 @@
 
 For each robot count, robots start at the first waypoint of the smart plan
 ``../shared/smart-plans/warehouse-10-20-10-2-1-random-1-<N>.paths.txt`` on the warehouse map
-and shuttle between their start cell and the first cell their plan moves to (drive, turn
-around, drive back, ...), driven by ``MotionController`` through ``World.step``. The bare
+and shuttle between their start cell and a neighbour cell (drive, turn around, drive back,
+...), driven by ``MotionController`` through ``World.step``; the partner cells are exclusive,
+so the shuttles do not collide (``--colliding`` uses the plans' first moves as they are and
+gives a contact-heavy load). The bare
 loop then replays exactly the body velocities the World set, on a space with the same bodies,
 walls, control rate and substeps, with nothing else: one bulk velocity set and the physics
 steps per control step. Both therefore see the same motion and the same contacts.
@@ -48,26 +50,38 @@ def plan_path(n: int) -> Path:
     return SHARED / "smart-plans" / f"{MAP}-random-1-{n}.paths.txt"
 
 
-def load_shuttles(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Start cells ``[n, 2]``, first-move cells ``[n, 2]`` and start headings ``[n]``.
+def load_shuttles(n: int, exclusive: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Start cells ``[n, 2]``, shuttle partner cells ``[n, 2]`` and start headings ``[n]``.
 
-    A robot whose plan never moves shuttles towards any free neighbour of its start.
+    The partner is the first cell the robot's plan moves to. With ``exclusive`` (the
+    default) every partner is a free neighbour of the start that is nobody's start and no
+    other robot's partner (the plan's first move if possible), so the shuttles never
+    collide, as in a good plan execution; a robot with no such neighbour turns on the spot.
+    Without it, the plan's first moves are used as they are and neighbouring shuttles run
+    into each other (a contact-heavy load).
     """
     grid = read_map(SHARED / "movingai" / "maps" / f"{MAP}.map")
-    starts, nexts = [], []
+    paths = []
     for line in plan_path(n).read_text().splitlines():
-        if not line.startswith("Agent"):
-            continue
-        cells = [(int(x), int(y)) for x, y in _FIRST.findall(line)]
-        start = cells[0]
-        moved = next((c for c in cells if c != start), None)
-        if moved is None:
-            moved = grid.neighbours(*start)[0]
-        starts.append(start)
-        nexts.append(moved)
+        if line.startswith("Agent"):
+            paths.append([(int(x), int(y)) for x, y in _FIRST.findall(line)])
+    starts = [p[0] for p in paths]
+    taken = set(starts)
+    nexts = []
+    for start, cells in zip(starts, paths):
+        first = next((c for c in cells if c != start), None)
+        options = [first] if first is not None else []
+        options += grid.neighbours(*start)
+        if exclusive:
+            options = [c for c in options if c not in taken]
+        partner = options[0] if options else start
+        taken.add(partner)
+        nexts.append(partner)
     a, b = np.array(starts, dtype=np.int64), np.array(nexts, dtype=np.int64)
-    step = b - a
-    heading = np.array([np.flatnonzero((HEADING_STEPS == s).all(axis=1))[0] for s in step])
+    heading = np.zeros(len(a), dtype=np.int64)
+    for i, step in enumerate((b - a).tolist()):
+        match = np.flatnonzero((HEADING_STEPS == step).all(axis=1))
+        heading[i] = match[0] if len(match) else 1
     return a, b, HEADING_ANGLES[heading]
 
 
@@ -85,10 +99,10 @@ def warm_up(robot: RobotModel) -> None:
         world.step(v, w)
 
 
-def bench_world(n: int, seconds: float, robot: RobotModel) -> dict:
+def bench_world(n: int, seconds: float, robot: RobotModel, exclusive: bool = True) -> dict:
     """Time World.step + MotionController.command; also records the velocities set."""
     grid = read_map(SHARED / "movingai" / "maps" / f"{MAP}.map")
-    a_cells, b_cells, angles = load_shuttles(n)
+    a_cells, b_cells, angles = load_shuttles(n, exclusive)
     a_pos, b_pos = a_cells + 0.5, b_cells + 0.5
     world = World(grid, robot)
     world.reset(a_pos, angles)
@@ -288,11 +302,13 @@ def report_execution(
     )
 
 
-def best_of(repeats: int, n: int, seconds: float, robot: RobotModel) -> tuple[dict, dict]:
+def best_of(
+    repeats: int, n: int, seconds: float, robot: RobotModel, exclusive: bool = True
+) -> tuple[dict, dict]:
     """Alternate World and bare runs ``repeats`` times; keep the fastest of each."""
     world = bare = None
     for _ in range(max(repeats, 1)):
-        w = bench_world(n, seconds, robot)
+        w = bench_world(n, seconds, robot, exclusive)
         b = bench_bare_pymunk(n, robot, w["velocities"], w["start"])
         if world is None or w["ms_per_step"] < world["ms_per_step"]:
             world = w
@@ -314,6 +330,14 @@ def main(argv: list[str] | None = None) -> int:
         default="wall",
         help="wall: perf_counter; cpu: this process's CPU time (for a loaded machine)",
     )
+    parser.add_argument(
+        "--colliding",
+        action="store_true",
+        help="shuttle on the plans' first moves as they are (neighbours collide)",
+    )
+    parser.add_argument(
+        "--world-only", action="store_true", help="skip the full plan execution part"
+    )
     args = parser.parse_args(argv)
     global _clock
     _clock = _CLOCKS[args.clock]
@@ -329,7 +353,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     for n in args.robots:
         warm_up(robot)
-        world, bare = best_of(args.repeats, n, args.seconds, robot)
+        world, bare = best_of(args.repeats, n, args.seconds, robot, not args.colliding)
         ratio = world["ms_per_step"] / bare["ms_per_step"]
         print(
             f"{n:>6} {bare['sim_per_wall']:>8.0f} {bare['ms_per_step']:>8.3f} "
@@ -341,7 +365,8 @@ def main(argv: list[str] | None = None) -> int:
         f"{robot.physics_substeps} physics substep(s); ratio = world time / bare time; "
         f"{args.clock} clock)"
     )
-    report_execution(args.robots, robot)
+    if not args.world_only:
+        report_execution(args.robots, robot)
     return 0
 
 
