@@ -15,7 +15,7 @@ from numba import njit
 @njit(cache=True)
 def limit_and_pack(  # pragma: no cover - compiled
     v_cmd, w_cmd, v_prev, w_prev, theta, params, dist_v, dist_w, order, rec, vel_off, ang_off,
-    v_out, w_out,
+    v_out, w_out, trig,
 ):  # fmt: skip
     """Enforce the limits on the commands and write body velocities into ``rec``.
 
@@ -34,6 +34,8 @@ def limit_and_pack(  # pragma: no cover - compiled
         ang_off: column of the angular velocity in ``rec``.
         v_out: ``[N]`` receives the limited forward speeds, m/s.
         w_out: ``[N]`` receives the limited turn rates, rad/s.
+        trig: ``[N, 3]`` cache of (angle, cos, sin) of each robot's last direction of motion:
+            a robot driving straight on needs no new cos/sin.
 
     Returns:
         The index of the first robot with a non-finite command, or -1.
@@ -59,8 +61,12 @@ def limit_and_pack(  # pragma: no cover - compiled
         r = order[i]
         if v != 0.0:
             mid = theta[i] + 0.5 * w * dt  # heading at mid-step: the chord of the arc
-            rec[r, vel_off] = v * math.cos(mid) + dist_v[i, 0]
-            rec[r, vel_off + 1] = v * math.sin(mid) + dist_v[i, 1]
+            if mid != trig[i, 0]:
+                trig[i, 0] = mid
+                trig[i, 1] = math.cos(mid)
+                trig[i, 2] = math.sin(mid)
+            rec[r, vel_off] = v * trig[i, 1] + dist_v[i, 0]
+            rec[r, vel_off + 1] = v * trig[i, 2] + dist_v[i, 1]
         else:
             rec[r, vel_off] = dist_v[i, 0]
             rec[r, vel_off + 1] = dist_v[i, 1]

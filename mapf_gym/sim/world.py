@@ -175,6 +175,7 @@ class World:
         self._dist_v = np.zeros((n, 2))
         self._dist_w = np.zeros(n)
         self._has_dist = False
+        self._trig = np.full((n, 3), np.nan)  # (angle, cos, sin) cache of the motion direction
         for a in (self._pos, self._ang, self._v, self._w):
             a.setflags(write=False)
         self._neighbours.reset(n)
@@ -359,7 +360,7 @@ class World:
         w_out = np.empty(n)
         bad = kernels.limit_and_pack(
             v_cmd, w_cmd, self._v, self._w, self._ang, self._limits, self._dist_v, self._dist_w,
-            self._order, self._set_rec, self._set_vel, self._set_ang, v_out, w_out,
+            self._order, self._set_rec, self._set_vel, self._set_ang, v_out, w_out, self._trig,
         )  # fmt: skip
         if bad >= 0:
             raise ExecutionError(
