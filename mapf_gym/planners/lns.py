@@ -1,7 +1,7 @@
 """MAPF-LNS: anytime large neighbourhood search (Li et al. 2021), registered as ``"lns"``.
 
-The initial plan comes from prioritized planning (PP, random order; when a robot finds no path,
-e.g. walled in by robots parked at their goals, it moves to the front of the order and PP
+The initial plan comes from prioritized planning (PP, random order; the robots that find no
+path, e.g. walled in by robots parked at their goals, move to the front of the order and PP
 reruns). Each iteration then
 
 1. picks a destroy heuristic (``random``, ``agent``-based or ``intersection``; see
@@ -133,10 +133,12 @@ class LNS(Planner):
     def _initial(
         self, solver: GridSolver, n: int, timer: Timer, rng: np.random.Generator
     ) -> tuple[list[GridPath] | None, int]:
-        """PP from a random order; a robot that finds no path moves to the front and PP reruns.
+        """PP from a random order; robots that find no path move to the front and PP reruns.
 
-        Each single-robot search gets ``expansion_limit`` expansions, so a robot walled in by
-        parked robots fails fast instead of proving it over the whole space-time graph.
+        A failed robot is skipped (the rest are still planned, so one run finds every robot
+        that fails in this order). Each single-robot search gets ``expansion_limit``
+        expansions, so a robot walled in by parked robots fails fast instead of proving it
+        over the whole space-time graph.
         """
         order = rng.permutation(n).tolist()
         tries = 0
@@ -144,20 +146,22 @@ class LNS(Planner):
             tries += 1
             table = solver.new_table()
             paths: list[Any] = [None] * n
-            failed = -1
+            failed = []
             for agent in order:
                 out = solver.plan(
                     agent, table, deadline=timer.deadline, max_expansions=self.expansion_limit
                 )
                 if out.status != FOUND:
-                    failed = agent
-                    break
+                    if timer.expired():
+                        return None, tries
+                    failed.append(agent)
+                    continue
                 paths[agent] = out.path
                 table.reserve(out.path)
-            if failed < 0:
+            if not failed:
                 return paths, tries
-            order.remove(failed)
-            order.insert(0, failed)
+            skipped = set(failed)
+            order = failed + [a for a in order if a not in skipped]
         return None, tries
 
 
