@@ -101,3 +101,14 @@ def test_lns_real_instance(movingai):
     assert out[-1].soc < out[0].soc
     assert validate(out[-1].plan, inst).valid
     assert out[-1].elapsed <= 4.2
+
+
+def test_lns_initial_plan_reorders_failed_robots():
+    # robot 0 parked at (2, 0) would wall robot 1 off from its goal: 1 must be planned first
+    inst = Instance(GridMap.from_ascii("....\n@.@@"), [[0, 0], [3, 0]], [[2, 0], [0, 0]])
+    tries = []
+    for seed in range(6):
+        res = get("lns", max_iterations=0).solve(inst, time_limit=10, seed=seed)
+        assert res.status == "solved" and validate(res.plan, inst).valid
+        tries.append(res.stats["initial_tries"])
+    assert max(tries) == 2 and min(tries) == 1
