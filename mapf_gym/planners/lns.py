@@ -187,6 +187,7 @@ class _State:
         self.lower = int(self.shortest.sum())
         self.arrivals = np.zeros(self.n, np.int64)
         self.nbr = neighbour_array(grid)
+        self.degree = (self.nbr >= 0).sum(axis=1)
         self.table = solver.new_table()
         self.paths: list[GridPath] = []
         self.cells_table = PathTable(grid.width * grid.height)
@@ -223,7 +224,7 @@ class _State:
             return agent_neighbourhood(
                 cells, delays, self.dists, self.nbr, self.cells_table, size, rng, self.tabu
             )
-        return intersection_neighbourhood(self.neighbours, self.cells_table, size, rng)
+        return intersection_neighbourhood(self.neighbours, self.cells_table, size, rng, self.degree)
 
     def iterate(self, heuristic: str, rng: np.random.Generator) -> int:
         """One destroy-and-repair iteration; returns the neighbourhood size (0 if skipped)."""

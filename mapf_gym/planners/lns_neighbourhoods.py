@@ -236,12 +236,15 @@ def intersection_neighbourhood(
     table: PathTable,
     size: int,
     rng: np.random.Generator,
+    degree: np.ndarray | None = None,
 ) -> list[int]:
     """Robots visiting the intersections reached by a BFS from a random intersection.
 
-    Falls back to every free cell when the map has no intersection.
+    Falls back to every free cell when the map has no intersection. ``degree`` (free
+    neighbours per cell) may be passed to save recomputing it.
     """
-    degree = np.array([len(n) for n in neighbours])
+    if degree is None:
+        degree = np.array([len(n) for n in neighbours])
     is_inter = degree > 2
     if not is_inter.any():
         is_inter = degree > 0
