@@ -1,0 +1,50 @@
+"""The README's Python tour and the scripts in examples/ run as documented."""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _load(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "examples" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_readme_python_tour_runs(capsys):
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## A tour of the Python API", 1)[1]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    exec(compile(code, "README.md (tour)", "exec"), {})
+    out = capsys.readouterr().out.split("\n")
+    assert out[1].startswith("completed AET ")
+
+
+@pytest.mark.slow
+def test_anytime_example_executes_every_improvement():
+    rows = _load("anytime_soc_vs_aet").main(["--agents", "25", "--time-limit", "2"])
+    assert rows, "LNS yielded no plan"
+    socs = [soc for _, soc, _ in rows]
+    assert socs == sorted(socs, reverse=True) and len(set(socs)) == len(socs)
+    assert all(aet > 0 for _, _, aet in rows)
+
+
+def test_external_plan_example(movingai, smart_plans):
+    row = _load("external_plan").main(
+        [
+            str(movingai / "maps" / "empty-32-32.map"),
+            str(movingai / "scens" / "empty-32-32-random-1.scen"),
+            str(smart_plans / "empty-32-32-random-1-20.paths.txt"),
+            "--delay-prob",
+            "0.02",
+        ]
+    )
+    assert row["status"] == "completed" and row["contacts"] == 0
+    assert row["soc"] == 506  # the published sum of costs of that plan
