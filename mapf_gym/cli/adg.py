@@ -13,14 +13,19 @@ import argparse
 import json
 import sys
 import time
-from pathlib import Path
 
 from mapf_gym.adg import build_adg
 from mapf_gym.adg.features import FEATURES
-from mapf_gym.cli.common import EXIT_INVALID, EXIT_OK, add_json_flag, emit
-from mapf_gym.errors import ADGCycleError, ConfigError
-from mapf_gym.maps.benchmarks import resolve_instance
-from mapf_gym.plan import FORMATS, MODELS, check_plan, read_plan
+from mapf_gym.cli.common import (
+    EXIT_INVALID,
+    EXIT_OK,
+    add_json_flag,
+    add_plan_input_args,
+    emit,
+    load_plan_and_instance,
+)
+from mapf_gym.errors import ADGCycleError
+from mapf_gym.plan import check_plan
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -34,14 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "code 0 = built, 1 = invalid plan or dependency cycle, 2 = malformed input."
         ),
     )
-    parser.add_argument("--map", required=True, help="a .map file or a benchmark name")
-    parser.add_argument(
-        "--scen", default=None, help="a .scen file or a short name like random-1 (default)"
-    )
-    parser.add_argument("--plan", required=True, type=Path, help="the plan file")
-    parser.add_argument(
-        "--agents", type=int, default=None, help="robots of the scenario (default: the plan's)"
-    )
+    add_plan_input_args(parser)
     parser.add_argument(
         "--no-split",
         dest="split_moves",
@@ -51,13 +49,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--validate", action="store_true", help="validate the plan fully before building"
     )
-    parser.add_argument("--format", choices=FORMATS, default=None, help="plan file format")
-    parser.add_argument(
-        "--order", choices=("xy", "yx"), default=None, help="coordinate order in the plan file"
-    )
-    parser.add_argument("--model", choices=MODELS, default=None, help="override the plan's model")
-    parser.add_argument("--data-dir", type=Path, default=None, help="benchmark data folder")
-    parser.add_argument("--seed", type=int, default=None, help="seed of generated substitutes")
     add_json_flag(parser)
     parser.set_defaults(func=run)
 
@@ -79,11 +70,7 @@ def _text(result: dict) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Build the ADG and print its features; returns the exit code."""
-    if args.agents is not None and args.agents < 0:
-        raise ConfigError(f"--agents must be >= 0, got {args.agents}")
-    plan = read_plan(args.plan, args.format, args.order, args.model)
-    agents = plan.num_robots if args.agents is None else args.agents
-    instance = resolve_instance(args.map, args.scen, agents, args.data_dir, args.seed)
+    plan, instance = load_plan_and_instance(args)
     if args.validate:
         check_plan(plan, instance)
     start = time.perf_counter()

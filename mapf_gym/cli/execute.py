@@ -16,7 +16,14 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from mapf_gym.cli.common import EXIT_INVALID, EXIT_OK, add_json_flag, emit
+from mapf_gym.cli.common import (
+    EXIT_INVALID,
+    EXIT_OK,
+    add_json_flag,
+    add_plan_input_args,
+    emit,
+    load_plan_and_instance,
+)
 from mapf_gym.errors import ConfigError
 from mapf_gym.execution.result import ExecutionResult
 from mapf_gym.robot import RobotModel
@@ -171,15 +178,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Execute a plan on simulated differential-drive robots, driven by its "
         "action dependency graph; print AET, makespan, status, contacts and ADG features.",
     )
-    parser.add_argument("--map", required=True, help="a .map file or a benchmark map name")
-    parser.add_argument(
-        "--scen",
-        default=None,
-        help="a .scen file or a short name such as random-1 (default random-1)",
-    )
-    parser.add_argument("--plan", required=True, type=Path, help="the plan file")
-    parser.add_argument("--plan-format", default=None, help="plan file format (default: detect)")
-    parser.add_argument("--data-dir", type=Path, default=None, help="benchmark data folder")
+    add_plan_input_args(parser, substitute_seed=False)
     parser.add_argument(
         "--no-validate", action="store_true", help="execute without validating the plan first"
     )
@@ -189,14 +188,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _execute(args: argparse.Namespace) -> int:
-    from mapf_gym.maps.benchmarks import resolve_instance
-    from mapf_gym.plan.io import read_plan
     from mapf_gym.plan.validate import check_plan
 
-    plan = read_plan(args.plan, format=args.plan_format)
-    instance = resolve_instance(
-        args.map, args.scen, agents=plan.num_robots, data_dir=args.data_dir, seed=args.seed
-    )
+    plan, instance = load_plan_and_instance(args)
     if not args.no_validate:
         check_plan(plan, instance)
     extra = {"map": str(args.map), "plan": str(args.plan), "robots": plan.num_robots}

@@ -11,20 +11,16 @@ message names the file and line).
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from mapf_gym.cli.common import EXIT_INVALID, EXIT_OK, add_json_flag, emit
-from mapf_gym.errors import ConfigError
-from mapf_gym.maps.benchmarks import resolve_instance
-from mapf_gym.plan import (
-    FORMATS,
-    MODELS,
-    Plan,
-    ValidationReport,
-    detect_format,
-    read_plan,
-    validate,
+from mapf_gym.cli.common import (
+    EXIT_INVALID,
+    EXIT_OK,
+    add_json_flag,
+    add_plan_input_args,
+    emit,
+    load_plan_and_instance,
 )
+from mapf_gym.plan import Plan, ValidationReport, detect_format, validate
 
 #: Errors shown in the text output; the JSON output lists up to :data:`MAX_ERRORS`.
 SHOWN_ERRORS, MAX_ERRORS = 10, 100
@@ -41,22 +37,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "Exit code 0 = valid, 1 = invalid, 2 = malformed input."
         ),
     )
-    parser.add_argument("--map", required=True, help="a .map file or a benchmark name")
-    parser.add_argument(
-        "--scen", default=None, help="a .scen file or a short name like random-1 (default)"
-    )
-    parser.add_argument("--plan", required=True, type=Path, help="the plan file")
-    parser.add_argument(
-        "--agents", type=int, default=None, help="robots of the scenario (default: the plan's)"
-    )
+    add_plan_input_args(parser)
     parser.add_argument("--k", type=float, default=0.0, help="k-robustness (default 0)")
-    parser.add_argument("--format", choices=FORMATS, default=None, help="plan file format")
-    parser.add_argument(
-        "--order", choices=("xy", "yx"), default=None, help="coordinate order in the plan file"
-    )
-    parser.add_argument("--model", choices=MODELS, default=None, help="override the plan's model")
-    parser.add_argument("--data-dir", type=Path, default=None, help="benchmark data folder")
-    parser.add_argument("--seed", type=int, default=None, help="seed of generated substitutes")
     add_json_flag(parser)
     parser.set_defaults(func=run)
 
@@ -87,12 +69,8 @@ def _text(args: argparse.Namespace, fmt: str, plan: Plan, report: ValidationRepo
 
 def run(args: argparse.Namespace) -> int:
     """Validate the plan; returns the exit code."""
-    if args.agents is not None and args.agents < 0:
-        raise ConfigError(f"--agents must be >= 0, got {args.agents}")
-    plan = read_plan(args.plan, args.format, args.order, args.model)
+    plan, instance = load_plan_and_instance(args)
     fmt = args.format or detect_format(args.plan.read_text(encoding="utf-8"), args.plan)
-    agents = plan.num_robots if args.agents is None else args.agents
-    instance = resolve_instance(args.map, args.scen, agents, args.data_dir, args.seed)
     report = validate(plan, instance, k=args.k, max_errors=MAX_ERRORS)
     result = {
         "valid": report.valid,
