@@ -181,7 +181,7 @@ class _State:
         self.n = instance.num_robots
         grid = instance.grid
         self.neighbours = grid.neighbour_table()
-        cells = DistanceCache(grid, headings=1)
+        cells = solver.distances if solver.headings == 1 else DistanceCache(grid, headings=1)
         self.dists = [cells.get(solver.goal_cell(i)) for i in range(self.n)]
         self.shortest = np.array([solver.shortest_cost(i) for i in range(self.n)], np.int64)
         self.lower = int(self.shortest.sum())

@@ -26,17 +26,18 @@ def _run(inst, seed, iters, **kw):
     return list(lns.iter_solutions(inst, time_limit=30, seed=seed))
 
 
-@pytest.mark.parametrize("k", [0, 1])
-def test_lns_improves_validly(k):
+@pytest.mark.parametrize("model,k", [("standard", 0), ("standard", 1), ("rotation", 0)])
+def test_lns_improves_validly(model, k):
     inst = _instance(1)
-    out = list(get("lns", max_iterations=300).iter_solutions(inst, k=k, time_limit=30, seed=3))
+    lns = get("lns", max_iterations=300)
+    out = list(lns.iter_solutions(inst, model=model, k=k, time_limit=30, seed=3))
     assert len(out) >= 2  # the initial PP plan and at least one improvement
     socs = [r.soc for r in out]
     assert all(a > b for a, b in zip(socs, socs[1:]))
     times = [r.elapsed for r in out]
     assert all(a <= b for a, b in zip(times, times[1:]))
     for r in out:
-        assert r.status == "solved" and r.planner == "lns"
+        assert r.status == "solved" and r.planner == "lns" and r.plan.model == model
         assert validate(r.plan, inst, k=k).valid
         assert r.plan.soc == r.soc
     assert socs[-1] >= out[-1].stats["lower_bound"]
