@@ -77,7 +77,7 @@ def _stop_speed(dist: float, decel: float, dt: float) -> float:  # pragma: no co
 @njit(cache=True)
 def _command_kernel(  # noqa: PLR0913  # pragma: no cover - compiled
     pos, ang, spd, mode, tpos, tang, prev_mode, hold, line, unit, last_t,
-    h_int, h_prev, s_int, s_prev, params, v_out, w_out,
+    h_int, h_prev, s_int, s_prev, params, v_out, w_out, ceil_out,
 ):  # fmt: skip
     """One control step for every robot (see the module docstring).
 
@@ -194,6 +194,7 @@ def _command_kernel(  # noqa: PLR0913  # pragma: no cover - compiled
         prev_mode[i] = m
         v_out[i] = v_c
         w_out[i] = w_c
+        ceil_out[i] = v_ref
     return -1
 
 
@@ -244,6 +245,7 @@ class MotionController:
         n = self.num_robots
         self._v = np.zeros(n)
         self._w = np.zeros(n)
+        self._ceil = np.zeros(n)
         self.reset()
 
     def reset(self) -> None:
@@ -302,11 +304,25 @@ class MotionController:
         bad = _command_kernel(
             pos, ang, spd, m, tpos, tang, self._prev_mode, self._hold, self._line, self._unit,
             self._last_target, self._h_int, self._h_prev, self._s_int, self._s_prev,
-            self._params, self._v, self._w,
+            self._params, self._v, self._w, self._ceil,
         )  # fmt: skip
         if bad >= 0:
             raise ConfigError(f"robot {bad}: unknown mode {m[bad]} (HOLD=0, TURN=1, DRIVE=2)")
         return self._v, self._w
+
+    @property
+    def speed_ceiling(self) -> np.ndarray:
+        """``[N]`` hard forward-speed ceilings (m/s) of the last :meth:`command` call.
+
+        The speed reference of each robot: in DRIVE the stopping curve towards its target
+        (``min(v_max, position_kp r, sqrt(2 b r))`` in discrete-time form, lowered while
+        misaligned), 0 in HOLD and TURN. A robot whose actual forward speed never exceeds it
+        can always stop at its target within the deceleration limit, so pass it to
+        :meth:`mapf_gym.sim.World.step` (``v_ceiling=``) to keep that guarantee under speed
+        noise and actuation disturbance. The commands never exceed it. The array is reused by
+        the next call.
+        """
+        return self._ceil
 
     def at_target(
         self, positions: np.ndarray, speeds: np.ndarray, target_pos: np.ndarray

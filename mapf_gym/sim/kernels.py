@@ -15,9 +15,9 @@ from numba import njit
 @njit(cache=True)
 def limit_and_pack(  # pragma: no cover - compiled
     v_cmd, w_cmd, v_prev, w_prev, theta, params, dist_v, dist_w, order, rec, vel_off, ang_off,
-    v_out, w_out, trig,
+    v_out, w_out, trig, ceil,
 ):  # fmt: skip
-    """Enforce the limits on the commands and write body velocities into ``rec``.
+    """Enforce the ceilings and limits on the commands and write body velocities into ``rec``.
 
     Args:
         v_cmd: ``[N]`` requested forward speeds, m/s.
@@ -36,9 +36,11 @@ def limit_and_pack(  # pragma: no cover - compiled
         w_out: ``[N]`` receives the limited turn rates, rad/s.
         trig: ``[N, 3]`` cache of (angle, cos, sin) of each robot's last direction of motion:
             a robot driving straight on needs no new cos/sin.
+        ceil: ``[N]`` forward-speed ceilings, m/s, applied before the limits (the
+            deceleration limit wins: a robot cannot brake harder), or ``[0]`` for none.
 
     Returns:
-        The index of the first robot with a non-finite command, or -1.
+        The index of the first robot with a non-finite command or a nan ceiling, or -1.
     """
     dt = params[0]
     v_max = params[1]
@@ -46,11 +48,17 @@ def limit_and_pack(  # pragma: no cover - compiled
     dv_down = params[3]
     w_max = params[4]
     dw_max = params[5]
+    has_ceil = ceil.shape[0] > 0
     for i in range(v_cmd.shape[0]):
         v = v_cmd[i]
         w = w_cmd[i]
         if not (math.isfinite(v) and math.isfinite(w)):
             return i
+        if has_ceil:
+            c = ceil[i]
+            if c != c:
+                return i
+            v = min(v, c)
         lo = max(v_prev[i] - dv_down, 0.0)
         hi = min(v_prev[i] + dv_up, v_max)
         v = min(max(v, lo), hi)
@@ -71,6 +79,55 @@ def limit_and_pack(  # pragma: no cover - compiled
             rec[r, vel_off] = dist_v[i, 0]
             rec[r, vel_off + 1] = dist_v[i, 1]
         rec[r, ang_off] = w + dist_w[i]
+    return -1
+
+
+@njit(cache=True)
+def add_motion_error(  # noqa: D417  # pragma: no cover - compiled
+    d_vel, d_ang, theta, v_out, w_out, dt, order, rec, vel_off, ang_off, trig, ceil,
+):  # fmt: skip
+    """Add execution errors to the body velocities in ``rec`` (after :func:`limit_and_pack`).
+
+    With ceilings, the component of ``d_vel`` along the direction of motion (the chord of the
+    step's arc) is cut so that the forward speed stays within ``max(ceil, v_out)``; the
+    sideways component is kept.
+
+    Args:
+        d_vel: ``[N, 2]`` velocity errors, m/s (world frame).
+        d_ang: ``[N]`` turn-rate errors, rad/s.
+        theta: ``[N]`` headings at the start of the step, radians.
+        v_out: ``[N]`` limited forward speeds of the step, m/s.
+        w_out: ``[N]`` limited turn rates of the step, rad/s.
+        dt: step length, seconds.
+        order, rec, vel_off, ang_off, trig: as for :func:`limit_and_pack`.
+        ceil: ``[N]`` forward-speed ceilings, m/s, or ``[0]`` for none.
+
+    Returns:
+        The index of the first robot with a non-finite error, or -1.
+    """
+    has_ceil = ceil.shape[0] > 0
+    for i in range(d_vel.shape[0]):
+        dx = d_vel[i, 0]
+        dy = d_vel[i, 1]
+        da = d_ang[i]
+        if not (math.isfinite(dx) and math.isfinite(dy) and math.isfinite(da)):
+            return i
+        if has_ceil and (dx != 0.0 or dy != 0.0):
+            mid = theta[i] + 0.5 * w_out[i] * dt
+            if mid != trig[i, 0]:
+                trig[i, 0] = mid
+                trig[i, 1] = math.cos(mid)
+                trig[i, 2] = math.sin(mid)
+            ux = trig[i, 1]
+            uy = trig[i, 2]
+            excess = dx * ux + dy * uy - max(ceil[i] - v_out[i], 0.0)
+            if excess > 0.0:
+                dx -= excess * ux
+                dy -= excess * uy
+        r = order[i]
+        rec[r, vel_off] += dx
+        rec[r, vel_off + 1] += dy
+        rec[r, ang_off] += da
     return -1
 
 

@@ -7,11 +7,18 @@ each control step when given ``uncertainty=...``:
 1. :meth:`Uncertainty.apply` perturbs the *commands* before the World enforces the speed,
    acceleration and turn-rate limits (a delayed robot therefore brakes at the deceleration
    limit, and noisy speeds never exceed the limits);
-2. :meth:`Uncertainty.disturbance` returns body-velocity offsets added *after* the limits for
-   that one control step (external pushes, wheel slip); the controller corrects the resulting
-   position errors in the following steps;
+2. :meth:`Uncertainty.disturbance` returns errors in *executing* this step's limited commands
+   (wheel slip, drift), as body-velocity offsets added for that one control step; they are
+   zero for a robot commanded to rest, and the controller corrects the resulting pose errors
+   in the following steps;
 3. :meth:`Uncertainty.release_delay` is for the executor: the communication latency (s)
    between an action's completion and the release of the actions that depend on it.
+
+Safety: a controller's stopping curve bounds the robot's actual motion only if the
+perturbations respect it, so :meth:`mapf_gym.sim.World.step` takes an optional per-robot
+ceiling (``v_ceiling=``, e.g. :attr:`mapf_gym.sim.MotionController.speed_ceiling`) that
+bounds the forward speed after steps 1 and 2: noise may make a robot slower or faster than
+commanded, but never faster than the speed from which it can still stop at its target.
 
 Models: :class:`RandomDelay`, :class:`SpeedNoise`, :class:`ActuationDisturbance`,
 :class:`CommunicationLatency`, combined with :class:`Composite` or ``+``. The default
@@ -33,17 +40,28 @@ from collections.abc import Iterable
 import numpy as np
 
 from mapf_gym.errors import ConfigError
+from mapf_gym.robot import RobotModel
 
 
 class Uncertainty:
     """Base class: no effect. Subclasses override the hooks they need."""
 
-    def reset(self, rng: np.random.Generator, num_robots: int) -> None:
-        """Start a new episode for ``num_robots`` robots, drawing only from ``rng``."""
+    def reset(
+        self, rng: np.random.Generator, num_robots: int, robot: RobotModel | None = None
+    ) -> None:
+        """Start a new episode for ``num_robots`` robots, drawing only from ``rng``.
+
+        Args:
+            rng: the only source of randomness of the episode.
+            num_robots: number of robots.
+            robot: the robots' model (its limits scale motion-relative errors); default
+                :class:`~mapf_gym.robot.RobotModel` ``()``.
+        """
         if not isinstance(rng, np.random.Generator):
             raise ConfigError(f"uncertainty needs a numpy Generator, got {type(rng).__name__}")
         self.rng = rng
         self.num_robots = int(num_robots)
+        self.robot = RobotModel() if robot is None else robot
 
     def apply(
         self, time: float, dt: float, v_cmd: np.ndarray, w_cmd: np.ndarray
@@ -55,9 +73,25 @@ class Uncertainty:
         return v_cmd, w_cmd
 
     def disturbance(
-        self, time: float, dt: float, angles: np.ndarray
+        self,
+        time: float,
+        dt: float,
+        angles: np.ndarray,
+        speeds: np.ndarray | None = None,
+        angular_speeds: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray] | None:
-        """Body-velocity offsets ``([N, 2] m/s, [N] rad/s)`` for this step, or ``None``."""
+        """Body-velocity offsets ``([N, 2] m/s, [N] rad/s)`` for this step, or ``None``.
+
+        Args:
+            time: start of the step, seconds.
+            dt: step length, seconds.
+            angles: ``[N]`` headings, radians.
+            speeds: ``[N]`` forward speeds commanded for this step after the limits, m/s
+                (``None``: unknown; motion-relative models then assume full speed).
+            angular_speeds: ``[N]`` turn rates commanded after the limits, rad/s.
+
+        Implementations must not modify the input arrays.
+        """
         return None
 
     def release_delay(self, n: int) -> np.ndarray:
@@ -70,7 +104,7 @@ class Uncertainty:
         return Composite([self, other])
 
     def __repr__(self) -> str:
-        hidden = ("rng", "num_robots")
+        hidden = ("rng", "num_robots", "robot")
         params = ", ".join(
             f"{k}={v!r}" for k, v in vars(self).items() if k not in hidden and k[0] != "_"
         )
@@ -101,9 +135,11 @@ class RandomDelay(Uncertainty):
         self.prob_per_second = _nonneg("prob_per_second", prob_per_second)
         self.duration = _nonneg("duration", duration)
 
-    def reset(self, rng: np.random.Generator, num_robots: int) -> None:
+    def reset(
+        self, rng: np.random.Generator, num_robots: int, robot: RobotModel | None = None
+    ) -> None:
         """Start a new episode: nobody is delayed."""
-        super().reset(rng, num_robots)
+        super().reset(rng, num_robots, robot)
         self._until = np.full(self.num_robots, -np.inf)
 
     def delayed(self, time: float) -> np.ndarray:
@@ -140,9 +176,11 @@ class SpeedNoise(Uncertainty):
         self.std = _nonneg("std", std)
         self.correlation_time = _nonneg("correlation_time", correlation_time)
 
-    def reset(self, rng: np.random.Generator, num_robots: int) -> None:
+    def reset(
+        self, rng: np.random.Generator, num_robots: int, robot: RobotModel | None = None
+    ) -> None:
         """Start a new episode with fresh factors drawn from the stationary distribution."""
-        super().reset(rng, num_robots)
+        super().reset(rng, num_robots, robot)
         self._z = self.rng.standard_normal(self.num_robots)
 
     def factors(self) -> np.ndarray:
@@ -163,16 +201,28 @@ class SpeedNoise(Uncertainty):
 
 
 class ActuationDisturbance(Uncertainty):
-    """Random body-velocity offsets (pushes, wheel slip) applied after the limits.
+    """Errors in executing the motion commands (wheel slip, uneven floor), applied after limits.
 
-    Each control step, each robot's body gets an extra velocity ``std * N(0, I2)`` (m/s, any
-    direction, including sideways) and turn rate ``angular_std * N(0, 1)`` (rad/s) for that one
-    step, through :meth:`mapf_gym.sim.World.apply_disturbance`. The commanded speeds are not
-    changed; the controller sees the resulting position and heading errors and corrects them.
+    Each control step, each robot's body gets an extra velocity ``std * s * N(0, I2)`` (m/s,
+    any direction: along-track and sideways alike) and turn rate ``angular_std * q * N(0, 1)``
+    (rad/s) for that one step, where ``s = |v| / max_speed`` and ``q = min(1, s + |w| /
+    max_angular_speed)`` scale with the forward speed ``v`` and turn rate ``w`` commanded
+    for the step (after the limits; limits from the World's
+    :class:`~mapf_gym.robot.RobotModel`). So ``std`` and ``angular_std`` are the error sizes
+    at full speed, and a robot commanded to rest does not move; a robot turning in place gets
+    heading errors only. The commanded speeds are not changed; the controller sees the
+    resulting pose errors and corrects them (the cross-track loop steers a driving robot back
+    onto its line, so it still ends on its target). With a ``v_ceiling`` given to
+    :meth:`mapf_gym.sim.World.step`, the along-heading part never lifts the forward speed
+    above the ceiling (a slip cannot carry a robot past the end of its stopping curve).
+
+    Being white at the control rate, the offsets make a random walk: with ``std = 0.05`` m/s
+    (10 % of the default 0.5 m/s top speed) at 10 Hz the uncorrected lateral drift over a
+    1 m move (about 3 s) would be about 3 cm; the controller keeps it well below that.
 
     Args:
-        std: standard deviation of each velocity component, m/s.
-        angular_std: standard deviation of the turn-rate offset, rad/s.
+        std: standard deviation of each velocity component at full speed, m/s.
+        angular_std: standard deviation of the turn-rate offset at full motion, rad/s.
     """
 
     def __init__(self, std: float, angular_std: float = 0.0):
@@ -180,11 +230,23 @@ class ActuationDisturbance(Uncertainty):
         self.angular_std = _nonneg("angular_std", angular_std)
 
     def disturbance(
-        self, time: float, dt: float, angles: np.ndarray
+        self,
+        time: float,
+        dt: float,
+        angles: np.ndarray,
+        speeds: np.ndarray | None = None,
+        angular_speeds: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray] | None:
-        """Draw this step's offsets."""
-        vel = self.std * self.rng.standard_normal((self.num_robots, 2))
-        ang = self.angular_std * self.rng.standard_normal(self.num_robots)
+        """Draw this step's offsets, scaled by the commanded motion (full when unknown)."""
+        n = self.num_robots
+        vel = self.rng.standard_normal((n, 2))
+        ang = self.rng.standard_normal(n)
+        s = np.ones(n) if speeds is None else np.abs(speeds) / self.robot.max_speed
+        q = s
+        if angular_speeds is not None:
+            q = np.minimum(s + np.abs(angular_speeds) / self.robot.max_angular_speed, 1.0)
+        vel *= (self.std * s)[:, None]
+        ang *= self.angular_std * q
         return vel, ang
 
 
@@ -229,16 +291,18 @@ class Composite(Uncertainty):
             flat.extend(p.parts if isinstance(p, Composite) else [p])
         self.parts = flat
 
-    def reset(self, rng: np.random.Generator, num_robots: int) -> None:
+    def reset(
+        self, rng: np.random.Generator, num_robots: int, robot: RobotModel | None = None
+    ) -> None:
         """Reset every part with its own child generator."""
-        super().reset(rng, num_robots)
+        super().reset(rng, num_robots, robot)
         if hasattr(rng, "spawn"):  # numpy >= 1.25
             children = rng.spawn(len(self.parts))
         else:
             seeds = rng.integers(0, 2**63, size=len(self.parts))
             children = [np.random.default_rng(int(s)) for s in seeds]
         for part, child in zip(self.parts, children):
-            part.reset(child, num_robots)
+            part.reset(child, num_robots, self.robot)
 
     def apply(
         self, time: float, dt: float, v_cmd: np.ndarray, w_cmd: np.ndarray
@@ -249,12 +313,17 @@ class Composite(Uncertainty):
         return v_cmd, w_cmd
 
     def disturbance(
-        self, time: float, dt: float, angles: np.ndarray
+        self,
+        time: float,
+        dt: float,
+        angles: np.ndarray,
+        speeds: np.ndarray | None = None,
+        angular_speeds: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray] | None:
         """Sum of the parts' offsets (``None`` if no part has any)."""
         total = None
         for part in self.parts:
-            d = part.disturbance(time, dt, angles)
+            d = part.disturbance(time, dt, angles, speeds, angular_speeds)
             if d is not None:
                 total = d if total is None else (total[0] + d[0], total[1] + d[1])
         return total

@@ -21,7 +21,8 @@ removes the component of each robot's imposed velocity that points into the othe
 contact *begin* events are counted (:attr:`World.contacts`, :attr:`World.wall_contacts`),
 and :attr:`World.touching` is the number of pairs in contact now. Discs have no friction, so
 contacts never turn a robot. Robots never slide on their own: any motion other than the
-commanded one comes from a contact (counted) or an explicit disturbance.
+commanded one comes from a contact (counted), an explicit disturbance, or the uncertainty
+model's execution errors (zero for a robot commanded to rest).
 """
 
 from __future__ import annotations
@@ -43,6 +44,19 @@ from mapf_gym.sim.walls import blocked_rectangles, border_rectangles
 
 _SET_FIELDS = pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VELOCITY
 _GET_FIELDS = pb.BodyFields.ANGLE | pb.BodyFields.POSITION
+_NO_CEILING = np.zeros(0)
+
+
+def _offsets(d: tuple[np.ndarray, np.ndarray], n: int) -> tuple[np.ndarray, np.ndarray]:
+    """An uncertainty model's ``(velocity [N, 2], angular [N])`` offsets as float arrays."""
+    vel = np.ascontiguousarray(d[0], dtype=np.float64)
+    ang = np.ascontiguousarray(d[1], dtype=np.float64)
+    if vel.shape != (n, 2) or ang.shape != (n,):
+        raise ExecutionError(
+            f"uncertainty disturbance must be ([{n}, 2], [{n}]) arrays, got {vel.shape} and "
+            f"{ang.shape}"
+        )
+    return vel, ang
 
 
 class World:
@@ -161,7 +175,7 @@ class World:
             if seed is None:
                 raise ConfigError("World.reset needs a seed when an uncertainty model is set")
             rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-            self.uncertainty.reset(rng, n)
+            self.uncertainty.reset(rng, n, self.robot)
         self._n = n
         self._build_space(pos, ang)
         self.time = 0.0
@@ -306,9 +320,10 @@ class World:
     ) -> None:
         """Add body-velocity offsets for the next control step only (after the limits).
 
-        Models external effects (pushes, wheel slip): the offset moves the body but is not
-        seen as commanded speed; the controller corrects the resulting pose error. Calls
-        before one step accumulate.
+        Models external effects (pushes): the offset moves the body, whatever its commands,
+        but is not seen as commanded speed; the controller corrects the resulting pose error.
+        Calls before one step accumulate. (Errors in executing the commands, which vanish at
+        rest, come from the uncertainty model's ``disturbance`` hook instead.)
 
         Args:
             velocity: ``[N, 2]`` m/s in world coordinates (any direction), or ``None``.
@@ -328,44 +343,64 @@ class World:
             self._dist_w += w
             self._has_dist = True
 
-    def step(self, v_cmd: np.ndarray, w_cmd: np.ndarray) -> None:
+    def step(
+        self, v_cmd: np.ndarray, w_cmd: np.ndarray, *, v_ceiling: np.ndarray | None = None
+    ) -> None:
         """Advance one control step (``robot.control_dt`` s = ``physics_substeps`` steps).
+
+        Order: the uncertainty model perturbs the commands, the ceilings cap the forward
+        speeds, the limits apply, then the model's execution errors are added (their
+        along-heading part also within the ceilings), as are :meth:`apply_disturbance`'s
+        external offsets (not capped: a push is not a motion command).
 
         Args:
             v_cmd: ``[N]`` requested forward speeds, m/s (limited to ``[0, max_speed]`` and by
                 the acceleration/deceleration limits relative to :attr:`speeds`).
             w_cmd: ``[N]`` requested turn rates, rad/s (limited by ``max_angular_speed`` and
                 ``max_angular_acceleration``).
+            v_ceiling: optional ``[N]`` hard ceilings on the forward speed after the
+                uncertainty model, m/s (e.g. :attr:`MotionController.speed_ceiling`, the
+                stopping curve towards each robot's target). Only the deceleration limit can
+                keep a robot above its ceiling (it cannot brake harder).
 
         Raises:
-            ExecutionError: if :meth:`reset` was not called, a shape is wrong, or a command is
-                not finite (naming the robot and time).
+            ExecutionError: if :meth:`reset` was not called, a shape is wrong, or a command or
+                ceiling is not finite (naming the robot and time).
         """
         if self.space is None:
             raise ExecutionError("World.step called before World.reset")
         n = self._n
         v_cmd = np.asarray(v_cmd, dtype=np.float64)
         w_cmd = np.asarray(w_cmd, dtype=np.float64)
-        if v_cmd.shape != (n,) or w_cmd.shape != (n,):
+        ceil = _NO_CEILING if v_ceiling is None else np.asarray(v_ceiling, dtype=np.float64)
+        if v_cmd.shape != (n,) or w_cmd.shape != (n,) or ceil.shape not in ((n,), (0,)):
             raise ExecutionError(
-                f"v_cmd and w_cmd must have shape ({n},), got {v_cmd.shape} and {w_cmd.shape}"
+                f"v_cmd, w_cmd and v_ceiling must have shape ({n},), got {v_cmd.shape}, "
+                f"{w_cmd.shape} and {ceil.shape}"
             )
         dt = self._dt
-        if self.uncertainty is not None:
-            v_cmd, w_cmd = self.uncertainty.apply(self.time, dt, v_cmd, w_cmd)
-            d = self.uncertainty.disturbance(self.time, dt, self._ang)
-            if d is not None:
-                self.apply_disturbance(*d)
+        unc = self.uncertainty
+        if unc is not None:
+            v_cmd, w_cmd = unc.apply(self.time, dt, v_cmd, w_cmd)
         v_out = np.empty(n)
         w_out = np.empty(n)
         bad = kernels.limit_and_pack(
             v_cmd, w_cmd, self._v, self._w, self._ang, self._limits, self._dist_v, self._dist_w,
             self._order, self._set_rec, self._set_vel, self._set_ang, v_out, w_out, self._trig,
+            ceil,
         )  # fmt: skip
+        if bad < 0 and unc is not None:
+            d = unc.disturbance(self.time, dt, self._ang, v_out, w_out)
+            if d is not None:
+                bad = kernels.add_motion_error(
+                    *_offsets(d, n), self._ang, v_out, w_out, dt, self._order, self._set_rec,
+                    self._set_vel, self._set_ang, self._trig, ceil,
+                )  # fmt: skip
         if bad >= 0:
             raise ExecutionError(
                 f"robot {bad}: non-finite command v={v_cmd[bad]!r}, w={w_cmd[bad]!r} "
-                f"at t={self.time:.3f} s"
+                f"(ceiling {ceil[bad] if len(ceil) else None}) or disturbance at "
+                f"t={self.time:.3f} s"
             )
         if self._cs.touching > 0:
             self._blocker(self.space, self._set_rec, self._set_vel)

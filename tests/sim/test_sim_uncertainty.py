@@ -81,24 +81,46 @@ def test_speed_noise_correlation_time():
     assert x.std() == pytest.approx(0.1, rel=0.1)
 
 
-def test_actuation_disturbance_moves_robots_in_the_world():
+def test_actuation_disturbance_is_an_error_in_executing_motion():
     grid = GridMap(np.ones((20, 20), dtype=bool))
     n = 200
-    world = World(grid, RobotModel(), uncertainty=ActuationDisturbance(0.05))
+    world = World(grid, RobotModel(), uncertainty=ActuationDisturbance(0.05, angular_std=0.1))
     cells = np.arange(n)
     pos = np.column_stack([cells % 20, cells // 20]) + 0.5  # 1 m apart: no contacts
     world.reset(pos, np.zeros(n), seed=4)
-    for _ in range(20):
+    for _ in range(20):  # commanded to rest: no drift at all
         world.step(np.zeros(n), np.zeros(n))
-    disp = world.positions - pos
-    assert np.all(world.speeds == 0)  # commands untouched
-    assert world.contacts == 0
-    # random walk: each component has std sigma * dt * sqrt(steps)
-    assert disp.std() == pytest.approx(0.05 * 0.1 * math.sqrt(20), rel=0.15)
-    world.reset(pos, np.zeros(n), seed=4)
-    for _ in range(20):
-        world.step(np.zeros(n), np.zeros(n))
-    assert np.array_equal(world.positions - pos, disp)
+    assert np.array_equal(world.positions, pos) and np.all(world.angles == 0)
+    # driving east at a constant speed v: offsets std * v / v_max per component
+    v = 0.25
+    moving = RobotModel(max_acceleration=1e9)  # at speed from the first step
+    world = World(grid, moving, uncertainty=ActuationDisturbance(0.05))
+
+    def drift(seed):
+        world.reset(pos - [0.3, 0.0], np.zeros(n), seed=seed)
+        start = world.positions.copy()
+        for _ in range(20):
+            world.step(np.full(n, v), np.zeros(n))
+        assert np.all(world.speeds == v) and world.contacts == 0  # commands untouched
+        return world.positions - start - [v * 2.0, 0.0]
+
+    disp = drift(4)
+    # random walk: each component has std sigma (v / v_max) dt sqrt(steps)
+    expected = 0.05 * (v / moving.max_speed) * 0.1 * math.sqrt(20)
+    assert disp.std() == pytest.approx(expected, rel=0.15)
+    assert np.array_equal(drift(4), disp) and not np.array_equal(drift(5), disp)
+
+
+def test_actuation_disturbance_scaling():
+    model = ActuationDisturbance(0.1, angular_std=0.2)
+    model.reset(np.random.default_rng(0), 4, RobotModel())
+    w_max = RobotModel().max_angular_speed
+    vel, ang = model.disturbance(0.0, DT, np.zeros(4), np.array([0.0, 0.0, 0.25, 0.5]),
+                                 np.array([0.0, w_max, 0.0, 0.0]))  # fmt: skip
+    assert np.all(vel[:2] == 0) and ang[0] == 0 and ang[1] != 0  # in-place turn: heading only
+    # full scale without motion information
+    vel, ang = model.disturbance(0.0, DT, np.zeros(4))
+    assert np.all(vel != 0) and np.all(ang != 0)
 
 
 def test_world_requires_seed_with_uncertainty():
