@@ -256,7 +256,7 @@ class ADGExecutor:
                 raise ConfigError("speed_scale must not contain nan")
             scale = np.clip(scale, 0.0, 1.0)
             v_cmd, w_cmd = v_cmd * scale, w_cmd * scale
-        w.step(v_cmd, w_cmd)
+        w.step(v_cmd, w_cmd, v_ceiling=self.controller.speed_ceiling)  # stop-curve cap
         self._steps += 1
         late = self._late.pop_due(w.time) if self._latency else None
         if late is None:
