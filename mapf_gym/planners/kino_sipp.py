@@ -128,26 +128,22 @@ def _earliest_move(c, step, n, t0, t_hi, tau, off, bs, be, sb_end, sb_owner, age
 
 
 @nb.njit(cache=True)
-def _first_open(c, h, t0, enter, arrive, off, bs, be, gbase, closed, best, eps):  # pragma: no cover
-    """Earliest departure worth trying for a move into ``c`` (heading ``h``), or ``inf``.
+def _dominated(c, h, enter, arrive, off, bs, be, gbase, closed, best):  # pragma: no cover
+    """Whether a move into ``c`` can improve no node of heading ``h``.
 
-    A move departing at ``t0`` enters ``c`` at ``t0 + enter`` or later and comes to rest at
-    ``t0 + arrive`` or later. Safe intervals of ``c`` that end before it can enter, or whose
-    node is closed or already reached by then, cannot give a better node: skip to the first
-    other one (shifting the departure so that the robot enters ``c`` when it opens).
+    True when every safe interval of ``c`` that a move entering ``c`` at ``enter`` or later
+    (at rest at ``arrive`` or later) could end in is closed or already reached by ``arrive``.
     """
     lo = off[c]
     hi = off[c + 1]
     for i in range(lo, hi + 1):
         gend = bs[i] if i < hi else np.inf
-        if gend < t0 + enter:
+        if gend < enter:
             continue  # this interval is over before the robot could enter the cell
-        if i > lo and be[i - 1] + 2 * eps > t0 + enter:
-            t0 = be[i - 1] + 2 * eps - enter  # the robot cannot enter before it opens
         key = (gbase[c] + i - lo) * 4 + h
-        if not closed[key] and best[key] > t0 + arrive:
-            return t0
-    return np.inf
+        if not closed[key] and best[key] > arrive:
+            return False
+    return True
 
 
 @nb.njit(cache=True)
@@ -250,20 +246,18 @@ def sipp_search(
                         break
                     if rep == 0:
                         t0 = t
-                    t0 = _first_open(c2, h, t0, tau[n, n - 1], tau[n, n], off, bs, be, gbase,
-                                     closed, best, eps)  # fmt: skip
-                    t_hi = ge - eps - tau[n, 1]
-                    if t0 > t_hi:
+                    if _dominated(c2, h, t0 + tau[n, n - 1], t0 + tau[n, n], off, bs, be,
+                                  gbase, closed, best):  # fmt: skip
                         break
-                    at_t = rep == 0 and t0 == t
-                    j_first = min(known, n - 1) + 1 if at_t else 1
+                    t_hi = ge - eps - tau[n, 1]
+                    j_first = 1 if rep > 0 else min(known, n - 1) + 1
                     dep, g2, pushed = _earliest_move(
                         c, steps[h], n, t0, t_hi, tau, off, bs, be, sb_end, sb_owner, agent, eps,
                         j_first,
                     )  # fmt: skip
                     if g2 < 0:
                         break
-                    if at_t and not pushed:
+                    if rep == 0 and not pushed:
                         known = stable[n]
                     t2 = dep + tau[n, n]
                     kind = 2
