@@ -136,7 +136,8 @@ def main(argv: list[str] | None = None) -> int:
                 rows.append((planner, model, map_name, best, summary))
     print(f"\nlargest agent count solved within {args.time_limit} s:")
     for planner, model, map_name, best, summary in rows:
-        ref = REFERENCE.get((planner, map_name), "") if model == "standard" else ""
+        plain = model == "standard" and args.k == 0
+        ref = REFERENCE.get((planner, map_name), "") if plain else ""
         print(f"  {planner:12s} {model:9s} {map_name:24s} {best:4d} agents ({summary})"
               + (f"  [reference 60 s: {ref}]" if ref else ""))  # fmt: skip
     return 0
