@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from mapf_gym.errors import ConfigError
-from mapf_gym.maps import GridMap, Instance
+from mapf_gym.maps import GridMap, Instance, random_instance
 from mapf_gym.plan import validate
-from mapf_gym.planners import RotationModel, StandardModel, get_model, model_names
+from mapf_gym.planners import MAPFModel, RotationModel, StandardModel, get, get_model, model_names
 from mapf_gym.planners.conflicts import ConflictIndex, find_conflicts, first_conflict
 from mapf_gym.planners.constraints import GridPath
 
@@ -130,3 +130,43 @@ def test_get_model():
         get_model("teleport")
     with pytest.raises(ConfigError):
         StandardModel(k=0.5)
+
+
+def test_conflict_pairs_match_find_conflicts():
+    rng = np.random.default_rng(5)
+    for k in (0, 1):
+        model = StandardModel(k)
+        for _ in range(100):
+            walks = _random_walks(rng, 4)
+            if walks is None:
+                continue
+            paths = [GridPath(c, c) for c in walks]
+            best = {}
+            for c in model.find_conflicts(paths):
+                pair = (min(c.a, c.b), max(c.a, c.b))
+                best[pair] = min(best.get(pair, c.time), c.time)
+            a, b, t = model.conflict_pairs(paths)
+            assert dict(zip(zip(a.tolist(), b.tolist()), t.tolist())) == best
+
+
+class _GenericStandard(StandardModel):
+    """The standard model with the ABC's generic (pairwise) conflict machinery."""
+
+    conflict_index = MAPFModel.conflict_index
+    conflict_pairs = MAPFModel.conflict_pairs
+    conflicting_agents = MAPFModel.conflicting_agents
+
+
+def test_planners_run_on_the_generic_model_api():
+    rng = np.random.default_rng(8)
+    inst = random_instance(GRID, 6, rng)
+    generic, fast = _GenericStandard(k=1), StandardModel(k=1)
+    for name in ("pp", "pbs"):
+        a = get(name).solve(inst, model=generic, time_limit=10, seed=2)
+        b = get(name).solve(inst, model=fast, time_limit=10, seed=2)
+        assert a.status == b.status
+        if a.solved:
+            assert validate(a.plan, inst, k=1).valid and a.soc == b.soc
+    paths = [GridPath(c, c) for c in (np.array([0, 1]), np.array([1, 0]), np.array([9]))]
+    assert generic.conflicting_agents(paths, 0).tolist() == [1]
+    assert fast.conflicting_agents(paths, 0).tolist() == [1]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mapf_gym.errors import ConfigError
-from mapf_gym.maps import GridMap, Instance
+from mapf_gym.maps import GridMap, Instance, random_instance
 from mapf_gym.plan import validate
 from mapf_gym.planners import (
     STATUSES,
@@ -108,3 +108,14 @@ def test_plan_metadata_and_model_name():
     assert res.plan.model == "rotation" and res.plan.has_headings
     assert res.plan.metadata["planner"] == "pp" and res.plan.metadata["seed"] == 4
     assert np.array_equal(res.plan.costs(), [p.cost() for p in res.plan.paths])
+
+
+def test_callback_sees_each_improvement():
+    grid = GridMap.from_ascii("\n".join(["........"] * 6))
+    inst = random_instance(grid, 12, np.random.default_rng(1))
+    seen = []
+    res = get("pp-restarts", max_restarts=30).solve(
+        inst, time_limit=5, seed=0, callback=seen.append
+    )
+    assert seen and seen[-1].soc == res.soc and res.solved
+    assert [r.soc for r in seen] == sorted((r.soc for r in seen), reverse=True)
