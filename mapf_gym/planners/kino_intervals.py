@@ -17,7 +17,7 @@ then be at least ``k`` apart.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numba as nb
 import numpy as np
@@ -40,9 +40,9 @@ class KinoPath:
     cells: np.ndarray
     headings: np.ndarray
     times: np.ndarray
-    occ_cell: np.ndarray = None  # type: ignore[assignment]
-    occ_start: np.ndarray = None  # type: ignore[assignment]
-    occ_end: np.ndarray = None  # type: ignore[assignment]
+    occ_cell: np.ndarray = field(init=False, repr=False)
+    occ_start: np.ndarray = field(init=False, repr=False)
+    occ_end: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         c = np.asarray(self.cells, dtype=np.int64)
