@@ -13,6 +13,10 @@ PBS is incomplete: an exhausted search tree gives status ``failed`` (no proof of
 infeasibility); an unreachable goal gives ``infeasible``; the time limit gives ``timeout``.
 The clock is checked at every node and inside each low-level search (deadline), so the time
 limit is honoured closely. It runs on any :class:`~mapf_gym.planners.models.MAPFModel`.
+
+PBS makes no random choice (the seed is only recorded): the same instance gives the same plan.
+Measured on 2 shared cores (``benchmarks/planners.py``, 60 s, standard model, k = 0): 750
+agents of random-64-64-10-random-1 (40 s) and 400 of warehouse-10-20-10-2-1-random-1 (37 s).
 """
 
 from __future__ import annotations
