@@ -49,6 +49,10 @@ Constraint = tuple[int, int, int, int]
 NON_CARDINAL, SEMI_CARDINAL, CARDINAL = 0, 1, 2
 
 
+class _OutOfTime(Exception):
+    """Raised inside a node's classification/heuristic when the deadline has passed."""
+
+
 class LowLevel:
     """The shared low level plus what CBS keeps around it (constraint table, CAT, MDDs).
 
@@ -187,6 +191,7 @@ class CBSSearch:
         self.expanded = 0
         self.bypasses = 0
         self._dep: dict[tuple, bool] = {}
+        self.deadline: float | None = None
 
     # ---------------------------------------------------------------- nodes
     def root(self, paths: Sequence[GridPath], cons: Sequence[tuple] | None = None) -> Node:
@@ -250,6 +255,8 @@ class CBSSearch:
     def mdd(self, node: Node, agent: int) -> MDD | None:
         """The node's MDD of local robot ``agent`` (cached in the node)."""
         if agent not in node.mdds:
+            if self.deadline is not None and time.perf_counter() >= self.deadline:
+                raise _OutOfTime
             p = node.paths[agent]
             node.mdds[agent] = self.low.mdd(self.agents[agent], node.cons[agent], p.arrival)
         return node.mdds[agent]
@@ -291,10 +298,12 @@ class CBSSearch:
             if self.heuristic in ("dg", "wdg") and self.low.k == 0 and not w:
                 w = int(self._dependent(node, a, b))
             if self.heuristic == "wdg" and w and self.pair_weight is not None:
+                if self.deadline is not None and time.perf_counter() >= self.deadline:
+                    raise _OutOfTime
                 w = max(w, self.pair_weight(node, a, b))
             if w:
                 edges[(a, b)] = w
-        return weighted_vertex_cover(edges)
+        return weighted_vertex_cover(edges, deadline=self.deadline)
 
     def _dependent(self, node: Node, a: int, b: int) -> bool:
         ma, mb = self.mdd(node, a), self.mdd(node, b)
@@ -314,6 +323,7 @@ class CBSSearch:
             ``(goal node, "found")``, ``(None, "infeasible")`` (tree exhausted) or
             ``(None, "timeout")`` (deadline or ``node_limit`` expansions reached).
         """
+        self.deadline = deadline
         while self.open:
             if deadline is not None and time.perf_counter() >= deadline:
                 return None, "timeout"
@@ -323,14 +333,17 @@ class CBSSearch:
             if not node.conflicts:
                 heapq.heappush(self.open, (f, 0, next(self.ids), node))
                 return node, FOUND
-            if not node.h_done:
-                node.h = self.compute_h(node)
-                node.h_done = True
-                if node.g + node.h > node.f:
-                    node.f = node.g + node.h
-                    self.push(node)
-                    continue
-            status = self.expand(node, deadline)
+            try:
+                if not node.h_done:
+                    node.h = self.compute_h(node)
+                    node.h_done = True
+                    if node.g + node.h > node.f:
+                        node.f = node.g + node.h
+                        self.push(node)
+                        continue
+                status = self.expand(node, deadline)
+            except _OutOfTime:
+                status = "timeout"
             if status not in (FOUND, INFEASIBLE):
                 heapq.heappush(self.open, (node.f, len(node.conflicts), next(self.ids), node))
                 return None, status

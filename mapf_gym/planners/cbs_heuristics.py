@@ -8,15 +8,19 @@ the exact extra cost ``w_ij`` of the pair, needing an edge-weighted vertex cover
 ``x_i >= 0`` with ``x_i + x_j >= w_ij`` of least sum.
 
 The covers are solved exactly per connected component by branch and bound; a component
-larger than ``max_exact`` robots falls back to a maximal-matching bound (still admissible).
+larger than ``max_exact`` robots, or one that needs more than :data:`EXACT_BUDGET` search
+nodes, falls back to a maximal-matching bound (still admissible).
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterable, Mapping
 
 #: Components above this many robots use the matching bound instead of an exact cover.
-MAX_EXACT = 24
+MAX_EXACT = 16
+#: Branch-and-bound nodes per component before falling back to the matching bound.
+EXACT_BUDGET = 5000
 
 
 def _components(edges: Mapping[tuple[int, int], int]) -> list[list[int]]:
@@ -54,28 +58,50 @@ def _matching_bound(edges: dict[tuple[int, int], int]) -> int:
     return total
 
 
-def _exact_weighted(nodes: list[int], edges: dict[tuple[int, int], int], bound: int) -> int:
-    """Least ``sum x`` with ``x_a + x_b >= w_ab``; branch and bound, ``bound`` an upper bound."""
+def _greedy_cover(nodes: list[int], edges: dict[tuple[int, int], int]) -> int:
+    """A feasible cover's weight: a greedy vertex cover, each at its heaviest edge's weight."""
+    left = dict(edges)
+    total = 0
+    while left:
+        degree: dict[int, int] = {}
+        for a, b in left:
+            degree[a] = degree.get(a, 0) + 1
+            degree[b] = degree.get(b, 0) + 1
+        v = max(sorted(degree), key=lambda u: degree[u])
+        total += max(w for e, w in left.items() if v in e)
+        left = {e: w for e, w in left.items() if v not in e}
+    return total
+
+
+def _exact_weighted(nodes: list[int], edges: dict[tuple[int, int], int], budget: int) -> int | None:
+    """Least ``sum x`` with ``x_a + x_b >= w_ab`` by branch and bound.
+
+    Returns ``None`` when more than ``budget`` search nodes would be needed.
+    """
     nbrs: dict[int, list[tuple[int, int]]] = {v: [] for v in nodes}
     for (a, b), w in edges.items():
         nbrs[a].append((b, w))
         nbrs[b].append((a, w))
     order = sorted(nodes, key=lambda v: -len(nbrs[v]))
     pos = {v: i for i, v in enumerate(order)}
+    later = [
+        {e: w for e, w in edges.items() if pos[e[0]] >= i and pos[e[1]] >= i}
+        for i in range(len(order) + 1)
+    ]
+    rest = [_matching_bound(sub) for sub in later]  # bound on edges among unassigned robots
     x: dict[int, int] = {}
-    best = [bound]
+    best = [_greedy_cover(nodes, edges)]
+    calls = [0]
 
-    def rest_lb(i: int) -> int:
-        # edges between unassigned vertices: a matching bound on them
-        sub = {e: w for e, w in edges.items() if pos[e[0]] >= i and pos[e[1]] >= i}
-        return _matching_bound(sub)
-
-    def dfs(i: int, total: int) -> None:
-        if total + (rest_lb(i) if i < len(order) else 0) >= best[0]:
-            return
+    def dfs(i: int, total: int) -> bool:
+        calls[0] += 1
+        if calls[0] > budget:
+            return False
+        if total + rest[i] >= best[0]:
+            return True
         if i == len(order):
             best[0] = total
-            return
+            return True
         v = order[i]
         need = 0  # least value satisfying the edges to assigned neighbours
         top = 0
@@ -85,19 +111,26 @@ def _exact_weighted(nodes: list[int], edges: dict[tuple[int, int], int], bound: 
                 need = max(need, w - x[u])
         for val in range(need, top + 1):
             x[v] = val
-            dfs(i + 1, total + val)
+            if not dfs(i + 1, total + val):
+                return False
         del x[v]
+        return True
 
-    dfs(0, 0)
-    return best[0]
+    return best[0] if dfs(0, 0) else None
 
 
-def weighted_vertex_cover(edges: Mapping[tuple[int, int], int], max_exact: int = MAX_EXACT) -> int:
+def weighted_vertex_cover(
+    edges: Mapping[tuple[int, int], int],
+    max_exact: int = MAX_EXACT,
+    deadline: float | None = None,
+) -> int:
     """Least total weight of an edge-weighted vertex cover (see module doc).
 
     Args:
         edges: ``(robot a, robot b) -> w_ab >= 0`` (timesteps); edges with ``w = 0`` are ignored.
         max_exact: components with more robots use the matching bound.
+        deadline: ``time.perf_counter()`` time after which the remaining components use the
+            matching bound.
 
     Returns:
         A lower bound on the extra sum of costs (exact cover size when every component is small).
@@ -117,11 +150,12 @@ def weighted_vertex_cover(edges: Mapping[tuple[int, int], int], max_exact: int =
     for comp in _components(clean):
         members = set(comp)
         sub = {e: w for e, w in clean.items() if e[0] in members}
-        if len(comp) > max_exact:
+        late = deadline is not None and time.perf_counter() >= deadline
+        if len(comp) > max_exact or late:
             total += _matching_bound(sub)
             continue
-        upper = sum(max(w for e, w in sub.items() if v in e) for v in comp) + 1
-        total += _exact_weighted(comp, sub, upper)
+        exact = _exact_weighted(comp, sub, EXACT_BUDGET)
+        total += _matching_bound(sub) if exact is None else exact
     return total
 
 

@@ -129,9 +129,11 @@ def test_cbs_optimal_standard(seed):
     assert res.stats["lower_bound"] == best
 
 
-@pytest.mark.parametrize("seed", range(8))
-def test_cbs_optimal_rotation(seed):
-    inst, best = _tiny(100 + seed, 2 + seed % 2, rotation=True)
+@pytest.mark.parametrize(
+    "seed,robots", [(s, 2) for s in range(8)] + [pytest.param(1, 3, marks=pytest.mark.slow)]
+)
+def test_cbs_optimal_rotation(seed, robots):
+    inst, best = _tiny(100 + seed, robots, rotation=True)
     res = get("cbs").solve(inst, model="rotation", time_limit=20)
     assert res.status == "solved" and res.plan.model == "rotation"
     assert validate(res.plan, inst).valid
@@ -190,10 +192,11 @@ def test_split_sound_ranges():
     assert split(e, 0) == [(1, (1, 10, 11, 3)), (2, (1, 11, 10, 3))]
 
 
-def test_cbs_timeout_clean():
-    grid = GridMap.from_ascii("\n".join(["." * 12] * 12))
-    inst = random_instance(grid, 60, np.random.default_rng(1))
-    limit = 0.5
+@pytest.mark.parametrize("side,robots,limit", [(12, 60, 0.5), (24, 250, 1.5)])
+def test_cbs_timeout_clean(side, robots, limit):
+    # the second: hundreds of conflicts, large conflict graphs (heuristic must stop in time)
+    grid = GridMap.from_ascii("\n".join(["." * side] * side))
+    inst = random_instance(grid, robots, np.random.default_rng(1))
     t0 = time.perf_counter()
     res = get("cbs").solve(inst, time_limit=limit)
     wall = time.perf_counter() - t0
