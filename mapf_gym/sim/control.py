@@ -29,9 +29,15 @@ Loops (gains from :class:`mapf_gym.robot.RobotModel`):
       reference itself (braking at the limit, so DRIVE never overshoots a target whatever the
       gains or the control rate); below it the PID accelerates towards it without crossing it.
       With ``speed_kp = control_rate`` (the default at 10 Hz) the loop is deadbeat.
-    * Cross-track correction in DRIVE: the heading reference is the line direction minus
-      ``atan(lateral_kp * e_lat)`` (``e_lat`` the signed lateral offset from the line, m),
-      faded in with speed so a robot at rest never rotates to correct it.
+    * Cross-track correction in DRIVE (pure pursuit): the heading reference is the line
+      direction minus ``atan(e_lat / L)`` (``e_lat`` the signed lateral offset from the line,
+      m), aiming at the point of the line a look-ahead ``L = min(1 / lateral_kp, r)`` ahead:
+      ``lateral_kp`` per metre far from the target, the target itself on the final approach,
+      so lateral drift (e.g. from :class:`~mapf_gym.sim.uncertainty.ActuationDisturbance`)
+      is gone when the robot arrives. The offset is faded in with speed (full from a fifth
+      of ``max_speed``), so a robot at rest never rotates to correct it, and kept within
+      0.8 ``drive_alignment``, so a driving robot never stops to turn for it.
+      ``lateral_kp = 0`` disables it.
 
 The World enforces the hard speed, acceleration and turn-rate limits afterwards; the
 controller only makes sure it never *needs* to be clipped on the way into a target.
@@ -97,7 +103,8 @@ def _command_kernel(  # noqa: PLR0913  # pragma: no cover - compiled
     rest = params[14]
     align = params[15]
     inv_dt = 1.0 / dt
-    inv_vmax = 1.0 / v_max
+    fade_k = 5.0 / v_max  # cross-track steering fully on from a fifth of top speed
+    steer_max = 0.8 * align
     half = 0.5 * decel * dt  # _stop_speed(d) >= v_max and pkp * d >= v_max beyond this:
     cruise_from = ((v_max + half) ** 2 - half * half) / (2.0 * decel)
     if pkp > 0.0:
@@ -140,9 +147,14 @@ def _command_kernel(  # noqa: PLR0913  # pragma: no cover - compiled
             along = dx * ux + dy * uy
             lateral = uy * dx - ux * dy  # n . (pos - target), n = u rotated by +90 deg
             ref = line[i]
-            steer = lkp * lateral * min(max(v * inv_vmax, 0.0), 1.0)
-            if abs(steer) > 1e-12:
-                ref -= math.atan(steer)
+            if lkp > 0.0 and lateral != 0.0:
+                # aim at the line a look-ahead 1 / lateral_kp ahead, shrinking to the target
+                # itself on the final approach (so lateral errors are gone on arrival);
+                # faded in with speed, and kept inside the alignment cone (no stop to turn)
+                look = min(1.0 / lkp, max(along, tol))
+                steer = math.atan(lateral / look) * min(max(v * fade_k, 0.0), 1.0)
+                if abs(steer) > 1e-12:  # float noise off axis-aligned lines: no effect
+                    ref -= min(max(steer, -steer_max), steer_max)
             if along <= 0.0:
                 v_ref = 0.0
             elif along >= cruise_from:  # far away: the stopping curve is above top speed

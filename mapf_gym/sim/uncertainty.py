@@ -167,6 +167,12 @@ class SpeedNoise(Uncertainty):
     process with correlation time ``correlation_time`` seconds (0: independent every control
     step), so it models both jitter and robots that run slow or fast for a while.
 
+    The noisy command then meets the World's limits (so never above ``max_speed``, nor
+    changing faster than the acceleration limits) and, when :meth:`mapf_gym.sim.World.step`
+    is given ``v_ceiling`` (the executor passes the controller's stopping curve), never above
+    the ceiling: a robot may run slower or faster than commanded, but always stops before
+    the end of its target. At full speed only slow-downs remain, since ``max_speed`` caps.
+
     Args:
         std: standard deviation of ``f``, dimensionless (e.g. 0.1 = 10 %).
         correlation_time: correlation time of ``f``, seconds.

@@ -49,13 +49,9 @@ _NO_CEILING = np.zeros(0)
 
 def _offsets(d: tuple[np.ndarray, np.ndarray], n: int) -> tuple[np.ndarray, np.ndarray]:
     """An uncertainty model's ``(velocity [N, 2], angular [N])`` offsets as float arrays."""
-    vel = np.ascontiguousarray(d[0], dtype=np.float64)
-    ang = np.ascontiguousarray(d[1], dtype=np.float64)
+    vel, ang = (np.ascontiguousarray(a, dtype=np.float64) for a in d)
     if vel.shape != (n, 2) or ang.shape != (n,):
-        raise ExecutionError(
-            f"uncertainty disturbance must be ([{n}, 2], [{n}]) arrays, got {vel.shape} and "
-            f"{ang.shape}"
-        )
+        raise ExecutionError(f"disturbance must be [{n}, 2], [{n}]: {vel.shape}, {ang.shape}")
     return vel, ang
 
 
@@ -397,10 +393,10 @@ class World:
                     self._set_vel, self._set_ang, self._trig, ceil,
                 )  # fmt: skip
         if bad >= 0:
+            c = ceil[bad] if len(ceil) else None
             raise ExecutionError(
-                f"robot {bad}: non-finite command v={v_cmd[bad]!r}, w={w_cmd[bad]!r} "
-                f"(ceiling {ceil[bad] if len(ceil) else None}) or disturbance at "
-                f"t={self.time:.3f} s"
+                f"robot {bad}: non-finite command v={v_cmd[bad]!r}, w={w_cmd[bad]!r}, ceiling "
+                f"{c!r} or disturbance at t={self.time:.3f} s"
             )
         if self._cs.touching > 0:
             self._blocker(self.space, self._set_rec, self._set_vel)
