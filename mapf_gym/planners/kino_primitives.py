@@ -207,7 +207,8 @@ class MotionPrimitives:
             while j + 1 <= n - 1 and same[j] and same[j + 2]:
                 j += 1
             stable[n] = j
-        return stable
+        # nondecreasing in n (lowering an entry is always safe)
+        return np.minimum.accumulate(stable[::-1])[::-1].copy()
 
     @staticmethod
     def check_max_cells(max_cells: int | None) -> None:

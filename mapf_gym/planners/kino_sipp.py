@@ -128,6 +128,29 @@ def _earliest_move(c, step, n, t0, t_hi, tau, off, bs, be, sb_end, sb_owner, age
 
 
 @nb.njit(cache=True)
+def _extend_prefix(c, step, k, target, t0, t_hi, tau_long, off, bs, be, sb_end, sb_owner,
+                   agent, eps):  # fmt: skip  # pragma: no cover - compiled
+    """Earliest departure at which the cells ``1..target`` ahead fit.
+
+    The cells are timed as in the longest move; ``1..k`` are known to fit at ``t0``. Returns
+    a departure in ``[t0, t_hi]``, or ``inf`` if there is none.
+    """
+    j = k + 1
+    while j <= target:
+        if t0 > t_hi:
+            return np.inf
+        x = t0 + tau_long[j - 1]
+        ok, nx, g = _fit(c + j * step, x, t0 + tau_long[j + 1], off, bs, be, sb_end, sb_owner,
+                         agent, eps)  # fmt: skip
+        if ok:
+            j += 1
+        else:
+            t0 = nx - tau_long[j - 1]
+            j = 1
+    return t0 if t0 <= t_hi else np.inf
+
+
+@nb.njit(cache=True)
 def _dominated(c, h, enter, arrive, off, bs, be, gbase, closed, best):  # pragma: no cover
     """Whether a move into ``c`` can improve no node of heading ``h``.
 
@@ -221,8 +244,11 @@ def sipp_search(
             return 0, out_f, out_i, expanded
         # successors: 3 turns, then straight moves of 1..run cells (one per end interval)
         nrun = run[c * 4 + h]
-        # cells 1..known of a move from here fit when departing at t (for any length)
-        known = 0
+        # cells 1..pre_k ahead (timed as in any long move) fit departing at pre_t, the earliest
+        # such departure: every move with stable[n] >= pre_k departs at pre_t or later
+        pre_k = 0
+        pre_t = t
+        t_top = ge - eps - tau[nrun, 1] if nrun > 0 else -np.inf
         for kind_n in range(3 + nrun):
             for rep in range(1 << 30):
                 if kind_n < 3:
@@ -245,20 +271,29 @@ def sipp_search(
                     if hdist[c2 * 4 + h] == np.inf:
                         break
                     if rep == 0:
-                        t0 = t
+                        if stable[n] > pre_k:
+                            pre_t = _extend_prefix(
+                                c, steps[h], pre_k, stable[n], pre_t, t_top, tau[-1], off, bs,
+                                be, sb_end, sb_owner, agent, eps,
+                            )  # fmt: skip
+                            pre_k = stable[n]
+                        t0 = pre_t
+                        j_first = pre_k + 1
+                    else:
+                        t0 = max(t0, pre_t)
+                        j_first = 1
+                    if pre_t == np.inf:
+                        break
                     if _dominated(c2, h, t0 + tau[n, n - 1], t0 + tau[n, n], off, bs, be,
                                   gbase, closed, best):  # fmt: skip
                         break
                     t_hi = ge - eps - tau[n, 1]
-                    j_first = 1 if rep > 0 else min(known, n - 1) + 1
                     dep, g2, pushed = _earliest_move(
                         c, steps[h], n, t0, t_hi, tau, off, bs, be, sb_end, sb_owner, agent, eps,
                         j_first,
                     )  # fmt: skip
                     if g2 < 0:
                         break
-                    if rep == 0 and not pushed:
-                        known = stable[n]
                     t2 = dep + tau[n, n]
                     kind = 2
                     moved = n
