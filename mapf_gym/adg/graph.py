@@ -173,16 +173,13 @@ class ADG:
         return describe_action(self, g)
 
     def _tracker_lists(self) -> tuple[list[int], ...]:
-        """Immutable Python lists shared by every tracker (built once)."""
+        """Static Python lists for the trackers' per-action path (built once, on first use)."""
         if self._lists is None:
             self._lists = (
                 self.offsets.tolist(),
                 self.robot.tolist(),
                 self.out_ptr.tolist(),
                 self.type2_dst.tolist(),
-                self.type2_in_degree.tolist(),
-                self.in_ptr.tolist(),
-                self.in_src.tolist(),
             )
         return self._lists
 

@@ -1,18 +1,27 @@
 """Execution bookkeeping on an ADG: which actions each robot may execute now.
 
 Per robot the tracker keeps the index of its next action and its *frontier*: the first action
-at or after the next one that still waits on a type-2 dependency. The actions
-``[next_action, frontier)`` are released: they may be executed in type-1 order without
-further checks. Completing an action decrements the pending type-2 count of its successors
-and advances a successor robot's frontier when it unblocks, in O(out-degree) amortised.
+that still waits on a type-2 dependency. The actions ``[next_action, frontier)`` are
+released: they may be executed in type-1 order without further checks. Completing an action
+decrements the pending type-2 count of its successors and advances a successor robot's
+frontier when it unblocks, in O(out-degree) amortised.
 
-The inner loop uses plain Python lists (faster than numpy scalar access); the numpy arrays
-``next_action`` and ``frontier`` are kept current for vectorised reads by executors.
+Two ways in, over one set of state arrays (so they may be mixed freely):
+
+- :meth:`ADGTracker.complete` (one action, Python; for environments and analysis), with
+  :meth:`~ADGTracker.released`, :meth:`~ADGTracker.waiting_on` and friends;
+- :meth:`ADGTracker.deliver` (a batch, one compiled pass; for executors), and the compiled
+  :func:`mapf_gym.adg.tracker_kernels.deliver_kernel` over :attr:`ADGTracker.kernel_state`
+  for numba callers. A batch may report a robot's actions out of order, e.g. when
+  completions reach the bookkeeping after a random communication latency.
+
+The Python path reads and writes the numpy state through memoryviews (close to list speed).
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from types import SimpleNamespace
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -25,12 +34,16 @@ if TYPE_CHECKING:  # pragma: no cover
 class ADGTracker:
     """Execution state of one run over an :class:`~mapf_gym.adg.ADG`.
 
+    Args:
+        adg: the graph (or any object with its ``offsets``, ``robot``, ``out_ptr``,
+            ``type2_dst``, ``in_ptr`` and ``in_src`` arrays; see :meth:`from_edges`).
+
     Attributes:
         adg: the graph.
-        next_action: int ``[N]``: local index of each robot's first incomplete action.
-        frontier: int ``[N]``: local index of each robot's first action that still waits on
-            another robot (its number of actions when none does).
-        num_completed: actions completed so far.
+
+    Per-robot arrays (fresh ``[N]`` int arrays, local action indices): :attr:`next_action`
+    and :attr:`frontier`; read-only views of the state (global action indices):
+    :attr:`released_end`, :attr:`pending`, :attr:`delivered`.
 
     >>> from mapf_gym.adg import build_adg
     >>> from mapf_gym.maps import GridMap, Instance
@@ -41,38 +54,123 @@ class ADGTracker:
     (range(0, 1), range(0, 2))
     >>> tr.complete(1, 0); tr.released(0)
     range(0, 2)
+    >>> tr.deliver(np.array([0, 3])).tolist(), tr.done  # robot 0's first, robot 1's second
+    ([], False)
     """
 
-    def __init__(self, adg: ADG):
+    def __init__(self, adg: ADG | Any):
         self.adg = adg
-        offsets, robot, out_ptr, out, indeg, in_ptr, in_src = adg._tracker_lists()
-        self._off = offsets
-        self._robot = robot
-        self._out_ptr = out_ptr
-        self._out = out
-        self._in_ptr = in_ptr
-        self._in_src = in_src
-        self._pending = list(indeg)
-        n = self._n = adg.num_robots
-        self._next = offsets[:n]  # global index of each robot's next action
-        self._front = [self._scan(offsets[r], offsets[r + 1]) for r in range(n)]
-        self.next_action = np.zeros(n, dtype=np.int64)
-        self.frontier = np.array(self._front, dtype=np.int64) - np.asarray(offsets[:n], np.int64)
-        self.num_completed = 0
-        self._total = adg.num_actions
+        self._offsets = np.asarray(adg.offsets, dtype=np.int64)
+        self._first = self._offsets[:-1]
+        self._ends = np.ascontiguousarray(self._offsets[1:])
+        self._robot_of = np.asarray(adg.robot, dtype=np.int64)
+        self._out_ptr = np.asarray(adg.out_ptr, dtype=np.int64)
+        self._succ = np.asarray(adg.type2_dst, dtype=np.int64)
+        self._in_ptr = np.asarray(adg.in_ptr, dtype=np.int64)
+        self._in_src = np.asarray(adg.in_src, dtype=np.int64)
+        self._n = len(self._first)
+        self._total = int(self._offsets[-1])
+        self._pending = np.diff(self._in_ptr)
+        self._delivered = np.zeros(self._total, dtype=bool)
+        self._next = self._first.copy()
+        self._front = self._first.copy()
+        self._count = np.zeros(1, dtype=np.int64)
+        self._off = self._rob = self._optr = self._out = None  # see _static()
+        self._batched = False  # whether kernel_state was handed out (deliveries may be ahead)
+        self.reset()
+        self._bind()
 
-    def _scan(self, g: int, end: int) -> int:
-        pending = self._pending
-        while g < end and pending[g] == 0:
-            g += 1
-        return g
+    @classmethod
+    def from_edges(
+        cls, offsets: np.ndarray, edge_src: np.ndarray, edge_dst: np.ndarray
+    ) -> ADGTracker:
+        """A tracker over raw dependencies instead of an ADG (custom graphs, tests).
+
+        Args:
+            offsets: int ``[N + 1]``: the actions of robot ``i`` are ``offsets[i]:offsets[i+1]``.
+            edge_src: int ``[E]``: the action (global index) that must complete first.
+            edge_dst: int ``[E]``: the action that waits for it.
+
+        Raises:
+            ExecutionError: offsets decrease, or an edge names an action that does not exist.
+        """
+        from mapf_gym.adg.graph import _csr
+
+        off = np.asarray(offsets, dtype=np.int64)
+        src = np.asarray(edge_src, dtype=np.int64).reshape(-1)
+        dst = np.asarray(edge_dst, dtype=np.int64).reshape(-1)
+        if len(off) == 0 or off[0] != 0 or (np.diff(off) < 0).any():
+            raise ExecutionError(f"offsets must start at 0 and not decrease, got {off.tolist()}")
+        a = int(off[-1])
+        for name, arr in (("edge_src", src), ("edge_dst", dst)):
+            bad = np.flatnonzero((arr < 0) | (arr >= a))
+            if len(bad) or len(src) != len(dst):
+                what = f"{arr[bad[0]]}" if len(bad) else f"{len(arr)} entries"
+                raise ExecutionError(f"{name}: bad action {what} (there are {a} actions)")
+        out_ptr, succ = _csr(src, dst, a)
+        in_ptr, in_src = _csr(dst, src, a)
+        robot = np.repeat(np.arange(len(off) - 1, dtype=np.int64), np.diff(off))
+        arrays = {"offsets": off.copy(), "robot": robot, "out_ptr": out_ptr, "type2_dst": succ}
+        arrays.update(in_ptr=in_ptr, in_src=in_src)
+        for value in arrays.values():
+            value.setflags(write=False)  # as an ADG's: one compiled kernel signature
+        return cls(SimpleNamespace(**arrays))
+
+    def _bind(self) -> None:
+        """Memoryviews for the Python path and the kernel tuple, over the state arrays."""
+        self._pend = memoryview(self._pending)
+        self._dlv = memoryview(self._delivered)
+        self._nx = memoryview(self._next)
+        self._fr = memoryview(self._front)
+        self._kernel_state = (
+            self._pending,
+            self._delivered,
+            self._next,
+            self._front,
+            self._count,
+            self._out_ptr,
+            self._succ,
+            self._robot_of,
+            self._ends,
+        )
+
+    def _static(self) -> list[int]:
+        """Bind the graph's static lists on first per-action use; returns ``offsets``."""
+        if self._off is None:
+            lists = getattr(self.adg, "_tracker_lists", None)
+            lists = lists() if lists is not None else _lists(self.adg)
+            self._off, self._rob, self._optr, self._out = lists
+        return self._off
+
+    @property
+    def kernel_state(self) -> tuple[np.ndarray, ...]:
+        """The state and graph arrays, for numba callers of ``deliver_kernel``.
+
+        In the order :func:`~mapf_gym.adg.tracker_kernels.deliver_kernel` unpacks them
+        (``K_*`` name them); change them only through that kernel.
+        """
+        self._batched = True
+        return self._kernel_state
+
+    def reset(self) -> None:
+        """Forget every completion (in place: views and :attr:`kernel_state` stay valid)."""
+        self._pending[:] = np.diff(self._in_ptr)
+        self._delivered[:] = False
+        self._next[:] = self._first
+        self._count[0] = 0  # completions through the kernel
+        self._py_count = 0  # completions through complete()
+        blocked = np.append(np.flatnonzero(self._pending > 0), self._total)
+        self._front[:] = np.minimum(blocked[np.searchsorted(blocked, self._first)], self._ends)
+
+    # ---- per-action API -------------------------------------------------------------------
 
     def released(self, robot: int) -> range:
         """Local indices ``[next_action, frontier)`` of the robot's released actions."""
         if not 0 <= robot < self._n:
             raise ExecutionError(f"robot {robot} does not exist (the ADG has {self._n} robots)")
-        base = self._off[robot]
-        return range(self._next[robot] - base, self._front[robot] - base)
+        off = self._off or self._static()
+        base = off[robot]
+        return range(self._nx[robot] - base, self._fr[robot] - base)
 
     def complete(self, robot: int, action: int) -> None:
         """Mark local action ``action`` of ``robot`` complete; O(out-degree).
@@ -83,22 +181,29 @@ class ADGTracker:
         """
         if not 0 <= robot < self._n:
             raise ExecutionError(self._why_not(robot, action))
-        g = self._next[robot]
-        base = self._off[robot]
-        if g - base != action or g >= self._front[robot]:
+        nxt, off = self._nx, self._off or self._static()
+        g = nxt[robot]
+        if g - off[robot] != action or g >= self._fr[robot]:
             raise ExecutionError(self._why_not(robot, action))
-        self._next[robot] = g + 1
-        self.next_action[robot] = g + 1 - base
-        self.num_completed += 1
-        out_ptr = self._out_ptr
-        if out_ptr[g] == out_ptr[g + 1]:
+        dlv = self._dlv
+        dlv[g] = True
+        self._py_count += 1
+        h = g + 1
+        if self._batched:  # later actions may have been delivered already, out of order
+            end = off[robot + 1]
+            while h < end and dlv[h]:
+                h += 1
+        nxt[robot] = h
+        out_ptr = self._optr
+        lo, hi = out_ptr[g], out_ptr[g + 1]
+        if lo == hi:
             return
-        pending, out, rob = self._pending, self._out, self._robot
-        front, off = self._front, self._off
-        for k in range(out_ptr[g], out_ptr[g + 1]):
+        pending, out, rob, front = self._pend, self._out, self._rob, self._fr
+        for k in range(lo, hi):
             s = out[k]
-            pending[s] -= 1
-            if pending[s] == 0:
+            left = pending[s] - 1
+            pending[s] = left
+            if left == 0:
                 r = rob[s]
                 if front[r] == s:
                     end = off[r + 1]
@@ -106,12 +211,12 @@ class ADGTracker:
                     while s < end and pending[s] == 0:
                         s += 1
                     front[r] = s
-                    self.frontier[r] = s - off[r]
 
     def _why_not(self, robot: int, action: int) -> str:
-        if not 0 <= robot < self.adg.num_robots:
-            return f"robot {robot} does not exist (the ADG has {self.adg.num_robots} robots)"
-        nxt = self._next[robot] - self._off[robot]
+        self._static()
+        if not 0 <= robot < self._n:
+            return f"robot {robot} does not exist (the ADG has {self._n} robots)"
+        nxt = self._nx[robot] - self._off[robot]
         count = self._off[robot + 1] - self._off[robot]
         if nxt >= count:
             return f"robot {robot} has completed all its {count} actions; cannot complete {action}"
@@ -121,39 +226,130 @@ class ADGTracker:
         return f"robot {robot}: action {action} is not released; it waits on {waits}"
 
     @property
+    def next_action(self) -> np.ndarray:
+        """Local index of each robot's first incomplete action, int ``[N]`` (a fresh array)."""
+        return self._next - self._first
+
+    @property
+    def frontier(self) -> np.ndarray:
+        """Local index of each robot's first action still waiting on another robot, ``[N]``.
+
+        A robot's number of actions when none does; a fresh int array.
+        """
+        return self._front - self._first
+
+    @property
+    def num_completed(self) -> int:
+        """Actions completed (or delivered) so far."""
+        return self._py_count + int(self._count[0])
+
+    @property
     def done(self) -> bool:
         """Whether every action of every robot is complete."""
-        return self.num_completed == self._total
+        return self._py_count + int(self._count[0]) == self._total
 
     def robot_done(self, robot: int) -> bool:
         """Whether ``robot`` has completed all its actions."""
-        return self._next[robot] == self._off[robot + 1]
+        return self._nx[robot] == (self._off or self._static())[robot + 1]
 
     def waiting_on(self, robot: int) -> list[tuple[int, int]]:
         """Incomplete type-2 dependencies ``(robot, local action)`` of the robot's frontier."""
-        g = self._front[robot]
+        if not 0 <= robot < self._n:
+            raise ExecutionError(f"robot {robot} does not exist (the ADG has {self._n} robots)")
+        self._static()
+        g = self._fr[robot]
         if g >= self._off[robot + 1]:
             return []
         out = []
         for k in range(self._in_ptr[g], self._in_ptr[g + 1]):
-            s = self._in_src[k]
-            r = self._robot[s]
-            if self._next[r] <= s:
+            s = int(self._in_src[k])
+            if not self._dlv[s]:
+                r = self._rob[s]
                 out.append((r, s - self._off[r]))
         return out
 
     def blocked_robots(self) -> np.ndarray:
         """Robots (int ``[k]``) with actions left but none released (waiting on others)."""
-        counts = np.diff(np.asarray(self._off, dtype=np.int64))
-        return np.flatnonzero((self.frontier == self.next_action) & (self.next_action < counts))
+        return np.flatnonzero((self._front == self._next) & (self._next < self._ends))
+
+    # ---- batch API ------------------------------------------------------------------------
+
+    def deliver(self, actions: np.ndarray) -> np.ndarray:
+        """Report completed actions (global indices) in one compiled pass.
+
+        Each action must be released when its turn in the batch comes and be reported only
+        once; a robot's actions may come out of order (its next action is then its first
+        one not reported). Mixes freely with :meth:`complete`.
+
+        Args:
+            actions: int array ``[k]`` of global action indices, in delivery order.
+
+        Returns:
+            The robots (int ``[m]``, ascending) whose released actions grew.
+
+        Raises:
+            ExecutionError: an action does not exist, was reported before, or is not
+                released; the actions before it in the batch stay delivered.
+        """
+        from mapf_gym.adg.tracker_kernels import deliver_kernel
+
+        arr = np.asarray(actions)
+        if arr.size and arr.dtype.kind not in "iu":
+            raise ExecutionError(f"deliver: actions must be integers, got dtype {arr.dtype}")
+        acts = np.ascontiguousarray(arr, dtype=np.int64).reshape(-1)
+        changed = np.zeros(self._n, dtype=bool)
+        bad = deliver_kernel(acts, len(acts), self.kernel_state, changed)
+        if bad >= 0:
+            raise ExecutionError(self.why_not_delivered(int(acts[bad]), position=int(bad)))
+        return np.flatnonzero(changed)
+
+    def why_not_delivered(self, action: int, position: int | None = None) -> str:
+        """Why global action ``action`` cannot be delivered now (for error messages)."""
+        self._static()
+        at = "" if position is None else f" (position {position} of the batch)"
+        if not 0 <= action < self._total:
+            return f"deliver: action {action}{at} does not exist (there are {self._total})"
+        r = self._rob[action]
+        what = f"deliver: robot {r} action {action - self._off[r]} (global {action}){at}"
+        if self._dlv[action]:
+            return f"{what} was already reported complete"
+        waits = ", ".join(f"robot {q} action {a}" for q, a in self.waiting_on(r))
+        return f"{what} is not released; the robot waits on {waits}"
+
+    @property
+    def released_end(self) -> np.ndarray:
+        """One past each robot's last released action, global index, int ``[N]`` (read-only)."""
+        return _read_only(self._front)
+
+    @property
+    def pending(self) -> np.ndarray:
+        """Unmet type-2 dependencies of each action, int ``[A]`` (read-only view)."""
+        return _read_only(self._pending)
+
+    @property
+    def delivered(self) -> np.ndarray:
+        """Whether each action has been reported complete, bool ``[A]`` (read-only view)."""
+        return _read_only(self._delivered)
 
     def copy(self) -> ADGTracker:
         """An independent copy of the current state."""
         new = object.__new__(ADGTracker)
         new.__dict__.update(self.__dict__)
-        new._pending = list(self._pending)
-        new._next = list(self._next)
-        new._front = list(self._front)
-        new.next_action = self.next_action.copy()
-        new.frontier = self.frontier.copy()
+        for name in ("_pending", "_delivered", "_next", "_front", "_count"):
+            setattr(new, name, getattr(self, name).copy())
+        new._bind()
         return new
+
+
+def _lists(graph: Any) -> tuple[list[int], ...]:
+    """The static lists of a graph without ``_tracker_lists`` (see :meth:`ADG._tracker_lists`)."""
+    return tuple(np.asarray(getattr(graph, k)).tolist() for k in _STATIC)
+
+
+_STATIC = ("offsets", "robot", "out_ptr", "type2_dst")
+
+
+def _read_only(arr: np.ndarray) -> np.ndarray:
+    view = arr.view()
+    view.setflags(write=False)
+    return view
