@@ -14,9 +14,10 @@ uncertainty model (the robot itself carries on at once).
 
 The per-step work is one compiled pass over the robots (:mod:`mapf_gym.execution.kernels`):
 only robots whose state changes (an action completed, new actions released, waiting to come
-to rest before a turn) are re-planned, and releases are kept by a vectorised
-:class:`~mapf_gym.execution.release.ReleaseState` over the ADG's type-2 edges (the same
-semantics as :class:`mapf_gym.adg.ADGTracker`, without a Python call per completion).
+to rest before a turn) are re-planned, and releases are kept by the ADG's
+:class:`~mapf_gym.adg.ADGTracker` (``adg.tracker()``), whose completions the kernel delivers
+through :func:`~mapf_gym.adg.tracker_kernels.deliver_kernel` without a Python call per
+completion. With latency, the tracker learns of a completion when it is delivered.
 
 Policy hook: :meth:`ADGExecutor.step` accepts a per-robot ``speed_scale`` (multiplies the
 commanded linear and angular speeds) and a ``hold`` mask (a held robot is commanded to
@@ -31,12 +32,12 @@ from typing import Any
 
 import numpy as np
 
+from mapf_gym.adg.tracker_kernels import K_RELEASED_END
 from mapf_gym.aliases import HEADING_ANGLES
-from mapf_gym.errors import ConfigError
+from mapf_gym.errors import ConfigError, ExecutionError
 from mapf_gym.execution import kernels as K
 from mapf_gym.execution.latency import LatencyQueue, has_latency
 from mapf_gym.execution.recording import TrajectoryRecorder
-from mapf_gym.execution.release import ReleaseState
 from mapf_gym.execution.segments import MOVE, TURN, check_actions, straight_runs
 from mapf_gym.execution.stall import describe_stall
 from mapf_gym.sim.trajectory import Trajectory
@@ -47,11 +48,6 @@ def _controller_modes() -> tuple[int, int, int]:
     from mapf_gym import sim
 
     return int(sim.HOLD), int(sim.TURN), int(sim.DRIVE)
-
-
-def adg_edges(adg: Any) -> tuple[np.ndarray, np.ndarray]:
-    """Cross-robot dependency edges ``(src, dst)`` (global action indices) of an ADG."""
-    return np.asarray(adg.type2_src, dtype=np.int64), np.asarray(adg.type2_dst, dtype=np.int64)
 
 
 class ADGExecutor:
@@ -81,7 +77,9 @@ class ADGExecutor:
     action of each robot), ``released`` (one past the last released local action),
     ``num_actions``, ``finished``, ``finish_times`` (s, ``nan`` until finished), ``mode``
     (controller mode), ``targets`` (``[N, 2]`` m), ``time`` (s), ``status`` (``None``
-    while running).
+    while running). ``tracker`` is the :class:`~mapf_gym.adg.ADGTracker` holding the
+    releases (read it; completing actions on it is the executor's job): with communication
+    latency its ``next_action`` lags ``current``, as completions reach it late.
     """
 
     def __init__(
@@ -160,7 +158,9 @@ class ADGExecutor:
         self._start_positions = self._goal_pos.copy()
         has = counts > 0
         self._start_positions[has] = start_pos[self._first[has]]
-        self._releases = ReleaseState(self._offsets, *adg_edges(adg))
+        self.tracker = adg.tracker()  # the release bookkeeping, fed by the compiled step
+        self._releases = self.tracker.kernel_state
+        self._released_end = self._releases[K_RELEASED_END]
         self._last_is_move = np.zeros(self.num_robots, dtype=bool)
         self._last_is_move[has] = self._kind[self._last[has] - 1] == MOVE
         self._completed = np.zeros(max(len(self._kind), 1), dtype=np.int64)
@@ -203,7 +203,7 @@ class ADGExecutor:
         self.controller.reset()
         self._latency = has_latency(self.uncertainty)
         self._late = LatencyQueue(self.uncertainty)
-        self._releases.reset()
+        self.tracker.reset()
         self._cur = self._first.copy()
         self._seg_end = np.full(n, -1, dtype=np.int64)
         self._dir = np.zeros((n, 2))
@@ -262,16 +262,16 @@ class ADGExecutor:
         if late is None:
             late = self._no_actions
         n_late = len(late)
-        r = self._releases
-        nc, n_fin, moved = K.step_kernel(
+        nc, n_fin, moved, bad = K.step_kernel(
             w.positions, w.angles, w.speeds, w.angular_speeds, float(w.time), self._anchor,
             self._cur, self._seg_end, self._dir, self._mode, self._target_pos,
             self._target_angle, self._settle, self._finished, self._finish_times,
             self._changed, self._kind, self._heading, self._end_pos, self._run_end,
-            self._goal_pos, self._last_is_move, self._last, r.pending, r.delivered,
-            r.succ_ptr, r.succ, r.robot_of, r.released_end, late, n_late,
+            self._goal_pos, self._last_is_move, self._last, self._releases, late, n_late,
             not self._latency, self._completed, self._nxt, self._nxt_idx, self._params,
         )  # fmt: skip
+        if bad >= 0:
+            raise ExecutionError(f"t={w.time:.1f} s: {self.tracker.why_not_delivered(bad)}")
         if nc and self._latency:
             self._late.push(w.time, self._completed[:nc].copy())
         self._num_finished += n_fin
@@ -287,13 +287,13 @@ class ADGExecutor:
 
     def _replan_all(self) -> None:
         """Choose every robot's mode and target from scratch (at reset)."""
-        w, r = self.world, self._releases
+        w = self.world
         for i in range(self.num_robots):
             K.replan_robot(
                 i, w.positions, w.speeds, self._cur, self._seg_end, self._dir, self._mode,
                 self._target_pos, self._target_angle, self._settle, self._finished,
                 self._kind, self._heading, self._end_pos, self._run_end, self._goal_pos,
-                self._last_is_move, self._last, r.released_end, self._params,
+                self._last_is_move, self._last, self._released_end, self._params,
             )  # fmt: skip
         self._num_finished += K.finish_check(
             w.positions, w.speeds, float(w.time), self._cur, self._last, self._goal_pos,
@@ -365,7 +365,7 @@ class ADGExecutor:
     @property
     def released(self) -> np.ndarray:
         """One past each robot's last released local action, ``[N]``."""
-        return np.maximum(self._releases.released_end, self._cur) - self._first
+        return np.maximum(self._released_end, self._cur) - self._first
 
     @property
     def progress(self) -> np.ndarray:
@@ -396,13 +396,9 @@ class ADGExecutor:
     def waiting_on(self, robot: int) -> list[tuple[int, int]]:
         """``(robot, local action)`` pairs whose completion ``robot``'s next action awaits."""
         cur = int(self._cur[robot])
-        if cur >= int(self._last[robot]) or cur < int(self._releases.released_end[robot]):
+        if cur < int(self._released_end[robot]):
             return []
-        robot_of = np.searchsorted(self._offsets, np.arange(len(self._kind)), side="right") - 1
-        return [
-            (int(robot_of[a]), int(a - self._offsets[robot_of[a]]))
-            for a in self._releases.waiting_on(cur)
-        ]
+        return self.tracker.waiting_on(robot)
 
     def trajectory(self) -> Trajectory | None:
         """The recorded motion (``None`` when not recording)."""

@@ -18,8 +18,8 @@ import math
 import numpy as np
 from numba import njit
 
+from mapf_gym.adg.tracker_kernels import K_RELEASED_END, deliver_kernel
 from mapf_gym.aliases import HEADING_ANGLES
-from mapf_gym.execution.release import deliver_kernel
 from mapf_gym.execution.segments import HEADING_UNITS, MOVE, advance_passed
 
 _ANGLES = HEADING_ANGLES.astype(np.float64)
@@ -99,27 +99,28 @@ def replan_robot(  # pragma: no cover - compiled
 def step_kernel(  # noqa: D417  # pragma: no cover - compiled
     pos, ang, spd, angspd, time, anchor,
     cur, seg_end, dirs, mode, tpos, tang, settle, finished, finish_t, changed,
-    kind, heading, end_pos, run_end, goal_pos, last_is_move, last,
-    pending, delivered, succ_ptr, succ, robot_of, released_end,
+    kind, heading, end_pos, run_end, goal_pos, last_is_move, last, releases,
     late, n_late, deliver_now, completed, nxt, nxt_idx, params,
 ):  # fmt: skip
     """One executor update after a physics step.
 
     The world state (``pos``, ``ang``, ``spd``, ``angspd``, ``time``), the executor's state
     arrays (see the module docstring), the ADG arrays (``kind`` ... ``last``) and the release
-    state (``pending`` ... ``released_end``, see :class:`~mapf_gym.execution.release.
-    ReleaseState`) are passed as arrays and updated in place. Besides those (see the module
-    docstring): ``late`` holds the actions whose (delayed) completion reaches the releases
-    now, ``n_late`` of them; ``deliver_now`` delivers this step's completions at once (no
-    communication latency); ``completed`` is an ``[A]`` buffer receiving this step's
+    bookkeeping ``releases`` (:attr:`mapf_gym.adg.ADGTracker.kernel_state`) are passed as
+    arrays and updated in place. Besides those (see the module docstring): ``late`` holds
+    the actions whose (delayed) completion reaches the releases now, ``n_late`` of them;
+    ``deliver_now`` delivers this step's completions at once (no communication latency);
+    ``completed`` is an ``[A]`` buffer receiving this step's
     completed actions (global indices); ``nxt`` ``[N, 2]`` / ``nxt_idx`` ``[N]`` cache each
     robot's next action end point (refreshed when its next action changes); ``params`` the
     tolerances and mode codes (``P_*``).
 
     Returns:
-        ``(completions, newly_finished, moved)``: number of actions completed, robots that
-        finished, and whether a robot that is being driven (commanded speed above the rest
-        speed) is farther than the stall distance from ``anchor``.
+        ``(completions, newly_finished, moved, bad)``: number of actions completed, robots
+        that finished, whether a robot that is being driven (commanded speed above the rest
+        speed) is farther than the stall distance from ``anchor``, and ``-1`` or an action
+        the releases refused (not released, or reported twice: a bookkeeping bug; nothing
+        after it was delivered).
     """
     n = cur.shape[0]
     tol = params[P_TOL]
@@ -167,14 +168,14 @@ def step_kernel(  # noqa: D417  # pragma: no cover - compiled
                 cur[i] += 1
                 mode[i] = hold
                 changed[i] = True
-    ends = last
-    deliver_kernel(
-        late, n_late, pending, delivered, succ_ptr, succ, robot_of, released_end, ends, changed
-    )
-    if deliver_now:
-        deliver_kernel(
-            completed, nc, pending, delivered, succ_ptr, succ, robot_of, released_end, ends, changed
-        )
+    released_end = releases[K_RELEASED_END]
+    bad = deliver_kernel(late, n_late, releases, changed)
+    if bad >= 0:
+        bad = late[bad]
+    elif deliver_now:
+        bad = deliver_kernel(completed, nc, releases, changed)
+        if bad >= 0:
+            bad = completed[bad]
     for i in range(n):
         if changed[i] and not finished[i]:
             replan_robot(
@@ -205,6 +206,7 @@ def step_kernel(  # noqa: D417  # pragma: no cover - compiled
             pos, spd, time, cur, last, goal_pos, dirs, finished, finish_t, mode, seg_end, params
         ),
         moved,
+        bad,
     )
 
 
