@@ -138,6 +138,13 @@ def test_sipp_waits_inside_a_safe_interval():
     plan = model.to_plan([first, second], inst)
     assert plan.model == "kinodynamic" and validate(plan, inst).valid
     assert model.find_conflicts([first, second]) == []
+    # a safety margin of k seconds delays it by k more
+    robust = KinodynamicModel(k=1.0)
+    solver = robust.solver(inst)
+    table = solver.new_table()
+    table.reserve(solver.plan(0, table).path)
+    assert table.safe_intervals(centre) == [(-np.inf, -1.0), (6.25, np.inf)]
+    assert solver.plan(1, table).path.cost == pytest.approx(11.5, abs=1e-5)
 
 
 def test_goal_must_stay_safe_forever():
