@@ -223,7 +223,6 @@ def test_planners_return_valid_kinodynamic_plans(name, options, k):
         assert result.soc == pytest.approx(plan.soc)
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("name", ["pp", "pbs"])
 def test_movingai_kinodynamic_plans_valid(movingai, name):
     for inst in _instances(movingai)[2:]:
@@ -409,7 +408,6 @@ def test_kinodynamic_plans_execute_close_to_planned_times():
         _check_execution(get("pbs").solve(inst, model="kinodynamic", time_limit=20).plan, inst)
 
 
-@pytest.mark.slow
 def test_movingai_kinodynamic_plans_execute_close_to_planned_times(movingai):
     inst = load_instance(movingai / "maps" / "random-64-64-10.map",
                          movingai / "scens" / "random-64-64-10-random-1.scen", 20)  # fmt: skip
