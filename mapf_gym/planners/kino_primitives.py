@@ -189,6 +189,7 @@ class MotionPrimitives:
         self.turn1 = float(self.robot.quarter_turns_time(1))
         self.turn2 = float(self.robot.quarter_turns_time(2))
         self._dist: dict[int, np.ndarray] = {}
+        self.max_cached_goals = 1024
 
     def _stable_cells(self) -> np.ndarray:
         """Per move length ``n``, how many leading cells keep their timing in longer moves.
@@ -236,7 +237,8 @@ class MotionPrimitives:
     def cost_to_go(self, goal: int) -> np.ndarray:
         """Exact free-space time (s) to ``goal`` (flat cell) from every (cell, heading).
 
-        float64 ``[cells * 4]`` (``inf`` where the goal cannot be reached); cached per goal.
+        float64 ``[cells * 4]`` (``inf`` where the goal cannot be reached); cached per goal
+        (up to :attr:`max_cached_goals` tables, 32 bytes per cell each).
         """
         dist = self._dist.get(goal)
         if dist is None and not self.grid.free.reshape(-1)[goal]:
@@ -246,7 +248,7 @@ class MotionPrimitives:
                 np.int64(goal), np.int64(self.width), self.run_back, self.tau_end,
                 self.turn1, self.turn2,
             )  # fmt: skip
-            if len(self._dist) > 4096:
+            if len(self._dist) >= self.max_cached_goals:
                 self._dist.clear()
             self._dist[goal] = dist
         return dist
