@@ -414,3 +414,14 @@ def test_movingai_kinodynamic_plans_execute_close_to_planned_times(movingai):
     for name in ("pp", "pbs"):
         plan = get(name).solve(inst, model="kinodynamic", time_limit=30).plan
         _check_execution(plan, inst)
+
+
+def test_pp_restarts_yields_improving_valid_kinodynamic_plans():
+    inst = random_instance(_grid(SMALL), 7, np.random.default_rng(0))
+    planner = get("pp-restarts", max_restarts=12)
+    sols = list(planner.iter_solutions(inst, model="kinodynamic", k=0.5, time_limit=20, seed=2))
+    assert sols
+    socs = [s.soc for s in sols]
+    assert all(b < a for a, b in zip(socs, socs[1:]))
+    assert all(validate(s.plan, inst, k=0.5).valid for s in sols)
+    assert all(s.elapsed is not None for s in sols)
