@@ -331,6 +331,14 @@ class ADGTracker:
         """Whether each action has been reported complete, bool ``[A]`` (read-only view)."""
         return _read_only(self._delivered)
 
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle / deepcopy support: the memoryviews are rebuilt on load."""
+        return {k: v for k, v in self.__dict__.items() if k not in _VIEWS}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._bind()
+
     def copy(self) -> ADGTracker:
         """An independent copy of the current state."""
         new = object.__new__(ADGTracker)
@@ -347,6 +355,7 @@ def _lists(graph: Any) -> tuple[list[int], ...]:
 
 
 _STATIC = ("offsets", "robot", "out_ptr", "type2_dst")
+_VIEWS = ("_pend", "_dlv", "_nx", "_fr", "_kernel_state")
 
 
 def _read_only(arr: np.ndarray) -> np.ndarray:

@@ -1,5 +1,8 @@
 """ADGTracker's batch path (deliver), mixed with complete(), and the executor's use of it."""
 
+import copy
+import pickle
+
 import numpy as np
 import pytest
 
@@ -130,6 +133,18 @@ def test_complete_after_out_of_order_deliveries_skips_what_arrived():
     assert s.done and s.robot_done(0) and not snapshot.done
     snapshot.complete(0, 3)
     assert snapshot.done and snapshot.num_completed == 4
+
+
+def test_pickled_and_deep_copied_trackers_carry_on_independently():
+    s = _state()
+    s.deliver(np.array([0]))
+    s.complete(1, 0)
+    for twin in (pickle.loads(pickle.dumps(s)), copy.deepcopy(s)):
+        assert twin.released_end.tolist() == [1, 7, 7] and twin.next_action.tolist() == [1, 1, 0]
+        twin.deliver(np.array([5]))
+        twin.complete(0, 1)
+        assert twin.released_end.tolist() == [4, 7, 7] and twin.num_completed == 4
+    assert s.released_end.tolist() == [1, 7, 7] and s.num_completed == 2
 
 
 def test_executor_keeps_its_releases_in_the_adg_tracker():
