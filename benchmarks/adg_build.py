@@ -5,7 +5,8 @@ Usage: ``python benchmarks/adg_build.py [--repeat 3] [--shared PATH]``
 Prints, per smart-plans file, the sparse build time (best of ``--repeat``); for the
 1000-robot warehouse plan the build time against a baseline that materialises every dense
 type-2 pair (vectorised numpy, same run), the peak memory of both (tracemalloc) and bytes per
-action; the feature time; and the tracker's ``complete()`` throughput on the largest plan.
+action; the feature time; and the tracker's ``complete()`` and batch ``deliver()`` throughput
+on the largest plan.
 Target: the 1000-robot warehouse plan builds in under 0.5 s on one core, memory linear in
 actions.
 """
@@ -89,7 +90,11 @@ def adg_bytes(adg) -> int:
 
 
 def tracker_throughput(adg) -> tuple[float, float]:
-    """Wall and CPU seconds per complete(), wall per released()+complete(), one execution."""
+    """Seconds per action of one execution in topological order.
+
+    Wall and CPU per complete(), wall per released()+complete(), CPU per action of
+    deliver() in batches of 100.
+    """
     order = adg.topological_order()
     robots = adg.robot[order].tolist()
     local = (order - adg.offsets[adg.robot[order]]).tolist()
@@ -107,7 +112,14 @@ def tracker_throughput(adg) -> tuple[float, float]:
             tr.complete(r, a)
     t_both = (time.perf_counter() - t) / max(adg.num_actions, 1)
     assert tr.done
-    return t_complete, c_complete, t_both
+    tr = adg.tracker()
+    tr.deliver(order[:0])  # compile / load the kernel outside the timing
+    c = time.process_time()
+    for k in range(0, len(order), 100):
+        tr.deliver(order[k : k + 100])
+    c_deliver = (time.process_time() - c) / max(adg.num_actions, 1)
+    assert tr.done
+    return t_complete, c_complete, t_both, c_deliver
 
 
 def main() -> None:
@@ -176,11 +188,12 @@ def main() -> None:
     warm = best_time(lambda: fresh.features(robot_model=RobotModel()), args.repeat)
     print(f"  features: first call {first * 1000:.0f} ms (numba load), then {warm * 1000:.0f} ms")
     big, name = largest
-    per, cpu_per, both = tracker_throughput(big)
+    per, cpu_per, both, deliver = tracker_throughput(big)
     print(
         f"\ntracker on {name} ({big.num_actions} actions): complete() {per * 1e9:.0f} ns/call "
         f"wall, {cpu_per * 1e9:.0f} ns CPU ({1 / per / 1e6:.2f} M/s wall); "
-        f"released()+complete() {both * 1e9:.0f} ns/action"
+        f"released()+complete() {both * 1e9:.0f} ns/action; "
+        f"deliver() in batches of 100: {deliver * 1e9:.0f} ns/action CPU"
     )
 
 
