@@ -31,6 +31,7 @@ import numpy as np
 
 from mapf_gym.errors import ConfigError
 from mapf_gym.maps.grid import GridMap
+from mapf_gym.planners.search import _pop, _push
 from mapf_gym.robot import RobotModel
 
 
@@ -89,25 +90,9 @@ def _backward_dijkstra(goal, width, run_back, tau_end, turn1, turn2):  # pragma:
         hn[size] = s
         size += 1
     while size > 0:
-        # pop min
         key = hk[0]
-        s = hn[0]
+        s = _pop(hk, hn, size)
         size -= 1
-        hk[0] = hk[size]
-        hn[0] = hn[size]
-        i = 0
-        while True:
-            lc = 2 * i + 1
-            if lc >= size:
-                break
-            m = lc
-            if lc + 1 < size and hk[lc + 1] < hk[lc]:
-                m = lc + 1
-            if hk[i] <= hk[m]:
-                break
-            hk[i], hk[m] = hk[m], hk[i]
-            hn[i], hn[m] = hn[m], hn[i]
-            i = m
         if done[s] or key > dist[s]:
             continue
         done[s] = True
@@ -138,17 +123,8 @@ def _backward_dijkstra(goal, width, run_back, tau_end, turn1, turn2):  # pragma:
                     b = np.empty(2 * size, np.int64)
                     b[:size] = hn
                     hn = b
-                j = size
-                hk[j] = nd
-                hn[j] = sp
+                _push(hk, hn, size, nd, sp)
                 size += 1
-                while j > 0:
-                    par = (j - 1) >> 1
-                    if hk[par] <= hk[j]:
-                        break
-                    hk[par], hk[j] = hk[j], hk[par]
-                    hn[par], hn[j] = hn[j], hn[par]
-                    j = par
     return dist
 
 
