@@ -136,9 +136,13 @@ def _pop(hkey, hnode, size):
 @nb.njit(cache=True)
 def _astar(
     start, goal, nh, nbr, hdist, occ, edge, park, socc, sedge, spark, use_soft,
-    t_static, goal_last, budget, mark, bestc, sbestg, gen, start_owner, agent, k,
+    t_static, goal_last, budget, mark, bestc, sbestg, gen, start_owner, agent, k, max_g,
 ):  # fmt: skip
-    """Space-time A*. Returns (code, states, expanded); code 0 found, 1 infeasible, 2 budget."""
+    """Space-time A*. Returns (code, states, expanded); code 0 found, 1 infeasible, 2 budget.
+
+    Nodes whose ``f = g + h`` exceeds ``max_g`` are never generated (code 1 then means no
+    path arriving by ``max_g``).
+    """
     nst = nbr.shape[0] * nh
     t_occ = occ.shape[0]
     t_soft = socc.shape[0]
@@ -161,6 +165,8 @@ def _astar(
     n_par[0] = -1
     n_nodes = 1
     h0 = max(hdist[start], goal_last + 1)
+    if h0 > max_g:
+        return 1, empty_path, 0
     _push(hkey, hnode, 0, (h0 << 42) | ((1 << 21) - 1), 0)
     size = 1
     expanded = 0
@@ -254,6 +260,8 @@ def _astar(
             hh = h2
             if goal_last + 1 - t1 > hh:
                 hh = goal_last + 1 - t1
+            if t1 + hh > max_g:
+                continue
             if n_nodes == n_state.shape[0]:
                 cap2 = 2 * n_nodes
                 a = np.empty(cap2, np.int64)
@@ -358,6 +366,7 @@ class GridSolver(SingleAgentSolver):
         *,
         deadline: float | None = None,
         max_expansions: int | None = None,
+        max_cost: int | None = None,
     ) -> SearchOutcome:
         """Optimal path of robot ``agent`` under ``table`` (see the module docstring).
 
@@ -366,6 +375,11 @@ class GridSolver(SingleAgentSolver):
             table: hard/soft constraints (soft entries are used when any were added).
             deadline: ``time.perf_counter()`` time at which to give up (status timeout).
             max_expansions: node budget (status timeout when exceeded).
+            max_cost: only paths arriving by this time (timesteps) are wanted: states that
+                cannot reach the goal by then are pruned, and status ``"infeasible"`` then
+                means no path of cost ``<= max_cost`` exists. The path found, when one is, is
+                the same as without the bound (high levels that would reject a costlier path,
+                e.g. LNS repairs, stop early).
 
         Returns:
             A :class:`SearchOutcome` whose path is a :class:`GridPath`.
@@ -381,6 +395,7 @@ class GridSolver(SingleAgentSolver):
         hard, soft = table.hard, table.soft
         use_soft = table.num_soft > 0
         hdist = self.distances.get(goal)
+        max_g = 2**40 if max_cost is None else int(max_cost)
         total = 0
         while True:
             budget = 2**62 if max_expansions is None else int(max_expansions) - total
@@ -397,7 +412,7 @@ class GridSolver(SingleAgentSolver):
                 soft.edge if use_soft else self._empty3,
                 soft.park_from, use_soft, t_static, goal_last, budget,
                 self._mark, self._bestc, self._sbestg, self._gen,
-                self._start_owner, agent, self.k,
+                self._start_owner, agent, self.k, max_g,
             )  # fmt: skip
             total += n
             dt = time.perf_counter() - t0
