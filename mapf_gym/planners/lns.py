@@ -11,10 +11,11 @@ reruns). Each iteration then
 3. replans them with PP in a random order against every other robot's reserved path (the
    shared low level); each search gets the cost bound ``old cost - new costs so far -
    shortest distances of the robots still to replan``, so a repair that cannot beat the old
-   paths stops inside the search instead of finishing it (5x fewer expansions per iteration
-   on warehouse-10-20-10-2-1 with 400 robots), and
+   paths stops inside the search instead of finishing it (about twice the iterations per
+   second on warehouse-10-20-10-2-1 with 400 robots), and
 4. keeps the new paths when the sum of costs did not increase (ties are kept, which lets the
-   search drift); otherwise restores the old paths.
+   search drift); otherwise (a search found no path within its bound, or failed) restores
+   the old paths.
 
 Every strict improvement is yielded by :meth:`~mapf_gym.planners.base.Planner.iter_solutions`
 with its ``elapsed`` time; :meth:`~mapf_gym.planners.base.Planner.solve` returns the best plan
