@@ -15,6 +15,29 @@ from dataclasses import asdict, dataclass, fields, replace
 
 from mapf_gym.errors import ConfigError
 
+#: Largest accepted :attr:`RobotModel.control_rate`, Hz.
+MAX_CONTROL_RATE = 1000.0
+#: Largest accepted :attr:`RobotModel.physics_substeps`.
+MAX_SUBSTEPS = 100
+
+_POSITIVE = frozenset(
+    {
+        "radius",
+        "max_speed",
+        "max_acceleration",
+        "max_deceleration",
+        "max_angular_speed",
+        "max_angular_acceleration",
+        "mass",
+        "cell_size",
+        "control_rate",
+        "position_tolerance",
+        "heading_tolerance",
+        "rest_speed",
+        "drive_alignment",
+    }
+)
+
 
 @dataclass(frozen=True)
 class RobotModel:
@@ -29,8 +52,8 @@ class RobotModel:
         max_angular_acceleration: largest change of turn rate, rad/s^2 (``inf``: none).
         mass: body mass, kg (used by the physics engine for collisions).
         cell_size: side of a grid cell, metres.
-        control_rate: controller updates per simulated second, Hz.
-        physics_substeps: physics steps per control step.
+        control_rate: controller updates per simulated second, Hz (at most 1000).
+        physics_substeps: physics steps per control step (an int, 1 to 100).
         heading_kp: heading PID proportional gain, (rad/s) per rad (default 10 = the
             control rate: deadbeat; the controller never lets a step cross the target).
         heading_ki: heading PID integral gain, (rad/s) per (rad s).
@@ -49,6 +72,12 @@ class RobotModel:
         drive_alignment: largest heading error, radians, at which a driving robot moves
             forward; beyond it, it first turns in place (forward motion and in-place
             rotation only).
+
+    Every parameter must be a finite number (only ``max_angular_acceleration`` may be
+    ``inf``, meaning no limit): the limits and rates are positive, the gains ``>= 0``.
+
+    Raises:
+        ConfigError: naming the parameter at fault.
     """
 
     radius: float = 0.175
@@ -75,33 +104,29 @@ class RobotModel:
     drive_alignment: float = math.radians(5.0)
 
     def __post_init__(self) -> None:
-        positive = (
-            "radius",
-            "max_speed",
-            "max_acceleration",
-            "max_deceleration",
-            "max_angular_speed",
-            "max_angular_acceleration",
-            "mass",
-            "cell_size",
-            "control_rate",
-            "position_tolerance",
-            "heading_tolerance",
-            "rest_speed",
-            "drive_alignment",
-        )
-        for name in positive:
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and value > 0 and not math.isnan(value)):
-                raise ConfigError(f"RobotModel.{name} must be a positive number, got {value!r}")
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name.endswith(("_kp", "_ki", "_kd")) and not (value >= 0 and math.isfinite(value)):
-                raise ConfigError(f"RobotModel.{f.name} must be finite and >= 0, got {value!r}")
-        if not isinstance(self.physics_substeps, int) or self.physics_substeps < 1:
+            if f.name == "physics_substeps":
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ConfigError(f"RobotModel.{f.name} must be a number, got {value!r}")
+            if math.isnan(value) or (math.isinf(value) and f.name != "max_angular_acceleration"):
+                unlimited = " (only max_angular_acceleration may be inf)"
+                raise ConfigError(f"RobotModel.{f.name} must be finite{unlimited}, got {value!r}")
+            if f.name in _POSITIVE and not value > 0:
+                raise ConfigError(f"RobotModel.{f.name} must be a positive number, got {value!r}")
+            if not value >= 0:
+                raise ConfigError(f"RobotModel.{f.name} must be >= 0, got {value!r}")
+        if not 0 < self.control_rate <= MAX_CONTROL_RATE:
             raise ConfigError(
-                "RobotModel.physics_substeps must be an integer >= 1, "
-                f"got {self.physics_substeps!r}"
+                f"RobotModel.control_rate must be in (0, {MAX_CONTROL_RATE:g}] Hz, "
+                f"got {self.control_rate!r}"
+            )
+        steps = self.physics_substeps
+        if isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= MAX_SUBSTEPS:
+            raise ConfigError(
+                f"RobotModel.physics_substeps must be an integer in [1, {MAX_SUBSTEPS}], "
+                f"got {steps!r}"
             )
         if 2 * self.radius >= self.cell_size:
             raise ConfigError(

@@ -55,11 +55,51 @@ def test_profile_inverse_and_monotone(distance, fraction):
         {"physics_substeps": 0},
         {"heading_kp": -1.0},
         {"max_acceleration": "fast"},
+        {"control_rate": math.inf},
+        {"control_rate": 1000.5},
+        {"max_speed": math.inf},
+        {"radius": math.inf},
+        {"mass": math.inf},
+        {"cell_size": math.inf},
+        {"position_tolerance": math.inf},
+        {"rest_speed": -math.inf},
+        {"max_deceleration": float("nan")},
+        {"heading_kp": math.inf},
+        {"lateral_kp": math.inf},
+        {"lateral_kp": -0.5},
+        {"position_kp": float("nan")},
+        {"physics_substeps": 101},
+        {"physics_substeps": 2.0},
+        {"physics_substeps": True},
+        {"mass": True},
+        {"max_angular_acceleration": 0.0},
+        {"max_angular_acceleration": float("nan")},
     ],
 )
 def test_bad_parameters_are_rejected(change):
     with pytest.raises(ConfigError, match="RobotModel|diameter"):
         RobotModel(**change)
+
+
+@pytest.mark.parametrize(
+    ("change", "words"),
+    [
+        ({"control_rate": math.inf}, "control_rate must be finite"),
+        ({"control_rate": 5000.0}, r"control_rate must be in \(0, 1000\] Hz"),
+        ({"physics_substeps": 500}, r"physics_substeps must be an integer in \[1, 100\]"),
+        ({"max_speed": math.inf}, "max_speed must be finite"),
+    ],
+)
+def test_bad_parameter_messages_name_the_parameter_and_bound(change, words):
+    with pytest.raises(ConfigError, match=words):
+        RobotModel(**change)
+
+
+def test_bounds_are_inclusive_and_inf_angular_acceleration_means_no_limit():
+    r = RobotModel(control_rate=1000.0, physics_substeps=100, max_angular_acceleration=math.inf)
+    assert r.physics_dt == pytest.approx(1e-5)
+    assert r.quarter_turns_time(1) == pytest.approx(3.0)
+    assert RobotModel(heading_ki=0.0, lateral_kp=0.0).lateral_kp == 0.0
 
 
 def test_replace_and_dict():
