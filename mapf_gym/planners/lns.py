@@ -65,8 +65,14 @@ class LNS(Planner):
         decay: ALNS weight decay per non-improving iteration, in [0, 1).
         max_iterations: stop after this many destroy-and-repair iterations (``None``: run
             until the time limit or the lower bound).
-        expansion_limit: node budget of each single-robot search (initial plan and repairs);
-            a search over budget counts as a failure (``None``: unlimited).
+        expansion_limit: node budget of each single-robot search of the initial plan; a
+            search over budget counts as a failure (``None``: unlimited).
+        repair_expansion_limit: node budget of each single-robot search of a repair (over
+            budget: the iteration is rejected; ``None``: unlimited). The few repairs that
+            need more are mostly rejected anyway; on warehouse-10-20-10-2-1 with 400 robots
+            30 000 gives 30% more iterations per second and a lower SoC at 10, 30 and 60 s
+            than 200 000, while 10 000 stalls (SoC 35042 at 60 s against 34670). Raise it
+            for maps much larger than 30 000 cells.
     """
 
     anytime = True
@@ -80,6 +86,7 @@ class LNS(Planner):
         decay: float = 0.01,
         max_iterations: int | None = None,
         expansion_limit: int | None = 200_000,
+        repair_expansion_limit: int | None = 30_000,
     ):
         if neighbourhood_size < 2:
             raise ConfigError(f"neighbourhood_size must be >= 2, got {neighbourhood_size}")
@@ -88,8 +95,9 @@ class LNS(Planner):
             raise ConfigError(f"unknown LNS heuristics {bad}; choose from {HEURISTICS}")
         if max_iterations is not None and max_iterations < 0:
             raise ConfigError(f"max_iterations must be >= 0, got {max_iterations}")
-        if expansion_limit is not None and expansion_limit < 1:
-            raise ConfigError(f"expansion_limit must be >= 1, got {expansion_limit}")
+        for key, limit in (("", expansion_limit), ("repair_", repair_expansion_limit)):
+            if limit is not None and limit < 1:
+                raise ConfigError(f"{key}expansion_limit must be >= 1, got {limit}")
         AdaptiveWeights(1, reaction, decay)  # validates the factors
         self.neighbourhood_size = int(neighbourhood_size)
         self.heuristics = tuple(heuristics)
@@ -98,6 +106,7 @@ class LNS(Planner):
         self.decay = float(decay)
         self.max_iterations = max_iterations
         self.expansion_limit = expansion_limit
+        self.repair_expansion_limit = repair_expansion_limit
 
     # ------------------------------------------------------------------ run
     def run_iter(
@@ -251,7 +260,7 @@ class _State:
             rest -= int(self.shortest[a])
             out = self.solver.plan(
                 a, self.table, deadline=self.timer.deadline,
-                max_expansions=self.lns.expansion_limit, max_cost=budget - total - rest,
+                max_expansions=self.lns.repair_expansion_limit, max_cost=budget - total - rest,
             )  # fmt: skip
             if out.status != FOUND:
                 status = "worse" if out.status == INFEASIBLE else out.status

@@ -86,9 +86,22 @@ def test_lns_stops_at_lower_bound_and_infeasible():
 
 
 def test_lns_bad_options():
-    for opts in ({"neighbourhood_size": 1}, {"heuristics": ["nope"]}, {"reaction": 0.0}):
+    bad = (
+        {"neighbourhood_size": 1}, {"heuristics": ["nope"]}, {"reaction": 0.0},
+        {"expansion_limit": 0}, {"repair_expansion_limit": 0},
+    )  # fmt: skip
+    for opts in bad:
         with pytest.raises(ConfigError):
             get("lns", **opts)
+
+
+def test_lns_repair_budget_rejects_repairs_over_it():
+    inst = _instance(3)
+    res = get("lns", max_iterations=40, repair_expansion_limit=1).solve(inst, seed=1)
+    assert res.stats["repair_failed"] > 0 and res.stats["improved"] == 0
+    assert res.soc == res.stats["initial_soc"] and validate(res.plan, inst).valid
+    free = get("lns", max_iterations=40, repair_expansion_limit=None).solve(inst, seed=1)
+    assert free.stats["repair_failed"] == 0 and free.soc < res.soc
 
 
 @pytest.mark.slow
