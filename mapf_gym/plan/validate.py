@@ -9,7 +9,9 @@ conflict.
 
 Continuous (kinodynamic) plans use a conservative occupancy rule: a robot holds a cell from
 the moment it starts moving towards it until it reaches the centre of the next cell, so that
-two robots never hold one cell at the same time; ``k`` then is a margin in seconds.
+two robots never hold one cell at the same time; ``k`` then is a margin in seconds. Whether
+a robot can drive each motion that fast is checked only when ``validate`` is given a
+:class:`~mapf_gym.robot.RobotModel` (``robot=``); without one, only occupancy is checked.
 """
 
 from __future__ import annotations
@@ -20,7 +22,9 @@ import numpy as np
 
 from mapf_gym.errors import ConfigError, InvalidPlanError
 from mapf_gym.maps.instance import Instance
+from mapf_gym.plan.dynamics import check_dynamics, move_headings
 from mapf_gym.plan.types import Plan, RobotPath
+from mapf_gym.robot import RobotModel
 
 
 @dataclass
@@ -110,9 +114,7 @@ def _check_headings(
         out.append(
             f"robot {i}: starts with heading {int(hd[0])}, expected {instance.start_heading(i)}"
         )
-    d = np.diff(path.cells, axis=0)
-    # heading of each move: N=(0,-1) E=(1,0) S=(0,1) W=(-1,0)
-    move_h = np.select([d[:, 1] < 0, d[:, 0] > 0, d[:, 1] > 0], [0, 1, 2], 3)
+    move_h = move_headings(path.cells)
     moves = np.flatnonzero(step == 1)
     wrong = moves[(hd[moves] != move_h[moves]) | (hd[moves + 1] != move_h[moves])]
     for j in wrong[:3].tolist():
@@ -201,10 +203,13 @@ def _cell_conflicts(plan: Plan, width: int, k: float, out: list[str], limit: int
         if other < 0:
             continue
         kind = "vertex conflict" if k == 0 else f"{_fmt_t(k)}-robust conflict"
-        t_other = _fmt_t(en[other]) if en[other] < horizon else "the end (goal)"
+        if en[other] < horizon:
+            held = f"there until time {_fmt_t(en[other])}"
+        else:
+            held = f"there from time {_fmt_t(max(st[other], 0.0))} on (it stays at its goal)"
         out.append(
             f"{kind}: robots {int(rob[other])} and {int(rob[j])} at cell "
-            f"({int(xs[j])}, {int(ys[j])}): robot {int(rob[other])} there until time {t_other},"
+            f"({int(xs[j])}, {int(ys[j])}): robot {int(rob[other])} {held},"
             f" robot {int(rob[j])} from time {_fmt_t(max(st[j], 0.0))}"
         )
         if len(out) >= limit:
@@ -256,8 +261,33 @@ def _swap_conflicts(plan: Plan, width: int, out: list[str], limit: int) -> None:
             return
 
 
+def _check_k(k: float, plan: Plan) -> float:
+    """``k`` as a float, if it is finite, >= 0 and (grid plans) a whole number of timesteps.
+
+    Raises:
+        ConfigError: otherwise, naming the value.
+    """
+    try:
+        value = float(k)
+    except (TypeError, ValueError):
+        raise ConfigError(f"k must be a number, got {k!r}") from None
+    # NaN would silently disable every conflict check, infinity would flag every pair
+    if not (np.isfinite(value) and value >= 0):
+        raise ConfigError(f"k must be finite and >= 0, got {k!r}")
+    if not plan.continuous and not value.is_integer():
+        raise ConfigError(
+            f"k must be a whole number of timesteps for a {plan.model} plan, got {k!r}"
+        )
+    return value
+
+
 def validate(
-    plan: Plan, instance: Instance, k: float = 0, max_errors: int = 100
+    plan: Plan,
+    instance: Instance,
+    k: float = 0,
+    max_errors: int = 100,
+    *,
+    robot: RobotModel | None = None,
 ) -> ValidationReport:
     """Check a plan against an instance and the rules of its model.
 
@@ -265,17 +295,25 @@ def validate(
         plan: the plan.
         instance: the instance it claims to solve.
         k: robustness (timesteps for grid plans, seconds for continuous ones): no two robots in
-            one cell within ``k`` of each other. ``k = 0`` is plain vertex conflicts.
+            one cell within ``k`` of each other. ``k = 0`` is plain vertex conflicts. Must be
+            finite and >= 0, and a whole number for grid plans.
         max_errors: stop after this many errors.
+        robot: for continuous (kinodynamic) plans, also check that ``robot`` can drive them:
+            no straight run or in-place turn faster than the robot's speed, acceleration and
+            turn-rate limits allow (see :mod:`mapf_gym.plan.dynamics`). ``None`` (default):
+            only paths and cell occupancy are checked, not the timing of each motion. Grid
+            plans count timesteps, so ``robot`` does not apply to them.
 
     Returns:
         A :class:`ValidationReport` with the errors (empty when the plan is valid), sum of
         costs and makespan.
+
+    Raises:
+        ConfigError: for a bad ``k``.
     """
-    report = ValidationReport(robots=plan.num_robots)
+    k = _check_k(k, plan)
+    report = ValidationReport(robots=plan.num_robots, soc=plan.soc, makespan=plan.makespan)
     errors = report.errors
-    if not k >= 0:  # also rejects NaN, which would silently disable every conflict check
-        raise ConfigError(f"k must be >= 0, got {k}")
     if plan.num_robots != instance.num_robots:
         errors.append(f"plan has {plan.num_robots} robots, instance has {instance.num_robots}")
         return report
@@ -285,10 +323,15 @@ def validate(
         _check_path(i, path, instance, plan, errors)
         if len(errors) >= max_errors:
             break
-    report.soc, report.makespan = plan.soc, plan.makespan
     if errors:  # conflicts are only meaningful between well-formed paths
         del errors[max_errors:]
         return report
+    if robot is not None and plan.continuous:
+        for i, path in enumerate(plan.paths):
+            check_dynamics(i, path, instance, robot, errors)
+            if len(errors) >= max_errors:
+                del errors[max_errors:]
+                return report
     _cell_conflicts(plan, instance.grid.width, k, errors, max_errors)
     if not plan.continuous and len(errors) < max_errors:
         _swap_conflicts(plan, instance.grid.width, errors, max_errors)
@@ -296,6 +339,11 @@ def validate(
     return report
 
 
-def check_plan(plan: Plan, instance: Instance, k: float = 0) -> None:
-    """Raise :class:`InvalidPlanError` if ``plan`` is not a valid solution of ``instance``."""
-    validate(plan, instance, k).raise_if_invalid()
+def check_plan(
+    plan: Plan, instance: Instance, k: float = 0, *, robot: RobotModel | None = None
+) -> None:
+    """Raise :class:`InvalidPlanError` if ``plan`` is not a valid solution of ``instance``.
+
+    See :func:`validate` for the arguments.
+    """
+    validate(plan, instance, k, robot=robot).raise_if_invalid()

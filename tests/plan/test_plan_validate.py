@@ -105,8 +105,11 @@ def test_times_must_increase_start_at_zero_and_be_whole():
 
 
 def test_plan_robot_count_must_match_instance():
-    errs = errors_of(plan_of([(0, 0)]), inst([(0, 0), (1, 1)], [(0, 0), (1, 1)]))
-    assert errs == ["plan has 1 robots, instance has 2"]
+    plan = plan_of([(0, 0), (1, 0), (2, 0)])
+    report = validate(plan, inst([(0, 0), (1, 1)], [(2, 0), (1, 1)]))
+    assert report.errors == ["plan has 1 robots, instance has 2"]
+    # the report still gives the plan's own costs, not zeros
+    assert (report.soc, report.makespan, report.robots) == (2.0, 2.0, 1)
 
 
 def test_vertex_conflict_names_robots_cell_and_time():
@@ -141,7 +144,8 @@ def test_target_conflict_with_a_finished_robot():
     )
     errs = errors_of(plan, inst([(0, 1), (2, 0)], [(2, 1), (2, 2)]))
     assert len(errs) == 1
-    assert "robots 0 and 1" in errs[0] and "(2, 1)" in errs[0] and "the end (goal)" in errs[0]
+    assert "robots 0 and 1" in errs[0] and "(2, 1)" in errs[0]
+    assert "robot 0 there from time 2 on (it stays at its goal)" in errs[0]
     assert "robot 1 from time 3" in errs[0]
     # crossing before robot 0 arrives is fine
     early = plan_of([(0, 1), (0, 1), (0, 1), (1, 1), (2, 1)], [(2, 0), (2, 1), (2, 2)])
@@ -193,6 +197,25 @@ def test_k_must_be_non_negative_number():
         validate(plan, instance, k=-1)
     with pytest.raises(ConfigError):
         validate(plan, instance, k=float("nan"))
+
+
+@pytest.mark.parametrize("k", [float("inf"), float("-inf"), -0.5, "two", None])
+def test_k_must_be_finite(k):
+    plan, instance = follow(2)
+    with pytest.raises(ConfigError, match="k must be"):
+        validate(plan, instance, k=k)
+    with pytest.raises(ConfigError, match="k must be"):
+        check_plan(plan, instance, k=k)
+
+
+def test_grid_plans_need_a_whole_k_continuous_plans_do_not():
+    plan, instance = follow(2)
+    with pytest.raises(ConfigError, match=r"whole number of timesteps.*1\.5"):
+        validate(plan, instance, k=1.5)
+    assert validate(plan, instance, k=2.0).errors != []  # 2.0 is a whole number
+    assert validate(plan, instance, k=1.0).valid
+    cont = Plan((RobotPath([(0, 0), (1, 0), (2, 0)], [0, 1.75, 2.5]),), model="kinodynamic")
+    assert validate(cont, inst([(0, 0)], [(2, 0)]), k=1.5).valid
 
 
 def rot(cells, headings, times=None):

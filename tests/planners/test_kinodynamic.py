@@ -136,7 +136,7 @@ def test_sipp_waits_inside_a_safe_interval():
     assert rp.times[1] == pytest.approx(5.25, abs=1e-5) and rp.times[1] > 5.25
     assert second.cost == pytest.approx(10.5, abs=1e-5)
     plan = model.to_plan([first, second], inst)
-    assert plan.model == "kinodynamic" and validate(plan, inst).valid
+    assert plan.model == "kinodynamic" and validate(plan, inst, robot=RobotModel()).valid
     assert model.find_conflicts([first, second]) == []
     # a safety margin of k seconds delays it by k more
     robust = KinodynamicModel(k=1.0)
@@ -218,7 +218,7 @@ def test_planners_return_valid_kinodynamic_plans(name, options, k):
         plan = result.plan
         assert plan.model == "kinodynamic" and plan.has_headings
         assert result.k == k and plan.metadata["k"] == k
-        report = validate(plan, inst, k=k)
+        report = validate(plan, inst, k=k, robot=RobotModel())
         assert report.valid, report.errors[:3]
         assert result.soc == pytest.approx(plan.soc)
 
@@ -228,7 +228,7 @@ def test_movingai_kinodynamic_plans_valid(movingai, name):
     for inst in _instances(movingai)[2:]:
         result = get(name).solve(inst, model="kinodynamic", k=0.5, time_limit=30, seed=0)
         assert result.status == "solved"
-        assert validate(result.plan, inst, k=0.5).valid
+        assert validate(result.plan, inst, k=0.5, robot=RobotModel()).valid
         # every robot's cost is at least its free-space cost
         solver = KinodynamicModel().solver(inst)
         lower = np.array([solver.shortest_cost(i) for i in range(inst.num_robots)])
@@ -423,5 +423,5 @@ def test_pp_restarts_yields_improving_valid_kinodynamic_plans():
     assert sols
     socs = [s.soc for s in sols]
     assert all(b < a for a, b in zip(socs, socs[1:]))
-    assert all(validate(s.plan, inst, k=0.5).valid for s in sols)
+    assert all(validate(s.plan, inst, k=0.5, robot=RobotModel()).valid for s in sols)
     assert all(s.elapsed is not None for s in sols)
