@@ -296,25 +296,25 @@ def _check_final_stays(acts: ActionArrays, width: int) -> None:
     owner = np.full(int(max(fin.max(), acts.end_loc.max(), acts.start_loc.max())) + 1, -1)
     owner[fin] = np.arange(n)
     t = acts.planned_time
-    errors = []
-    for what, loc, late in (("moves into", acts.end_loc, moving), ("leaves", acts.start_loc, None)):
+    # Only real moves count: a turn in the cell, or the second half of a split move (which
+    # starts at the edge midpoint), would repeat the error of the move next to it.
+    errors: dict[tuple, str] = {}  # (robot, what, cell, time) -> message, in order found
+    for what, loc, late in (("moves into", acts.end_loc, True), ("leaves", acts.start_loc, False)):
         who = owner[loc]
-        cand = (who >= 0) & (who != acts.robot)
-        if late is not None:
-            cand &= late
-        bad = np.flatnonzero(cand)
+        bad = np.flatnonzero(moving & (who >= 0) & (who != acts.robot))
         limit = stay[who[bad]]
-        bad = bad[t[bad] >= limit] if late is not None else bad[t[bad] > limit]
-        for q in bad[:5].tolist():
+        bad = bad[t[bad] >= limit] if late else bad[t[bad] > limit]
+        for q in bad[:5].tolist():  # at most 5 of each kind
             i, j = int(who[q]), int(acts.robot[q])
             cell = (int(fin[i]) % width, int(fin[i]) // width)
             since = "the start" if np.isinf(stay[i]) else f"time {stay[i]:g}"
-            errors.append(
+            errors.setdefault(
+                (j, what, cell, float(t[q])),
                 f"robot {j} {what} cell {cell} at time {t[q]:g}, where robot {i} has finished "
-                f"(from {since}) and stays"
+                f"(from {since}) and stays",
             )
     if errors:
-        raise InvalidPlanError(errors)
+        raise InvalidPlanError(list(errors.values()))
 
 
 def describe_action(acts: ActionArrays | ADG, g: int) -> str:

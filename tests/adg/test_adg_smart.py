@@ -151,3 +151,19 @@ def test_arrival_at_a_finished_robots_goal_is_rejected():
         r"\(from the start\)",
     ):
         build_adg(still, inst2)
+
+
+@pytest.mark.parametrize("split", [True, False])
+def test_finished_robot_errors_are_reported_once(split):
+    # r1 drives north into r0's final cell (1, 0), turns east there and leaves: one "moves
+    # into" and one "leaves" line, not one per half-move or per turn
+    grid = GridMap.from_ascii("...\n...")
+    inst = Instance(grid, [(0, 0), (1, 1)], [(1, 0), (2, 0)], [1, 0])
+    plan = Plan.from_cell_paths([[(0, 0), (1, 0)], [(1, 1), (1, 1), (1, 0), (2, 0)]])
+    with pytest.raises(InvalidPlanError) as info:
+        build_adg(plan, inst, split_moves=split)
+    assert info.value.errors == [
+        "robot 1 moves into cell (1, 0) at time 1, where robot 0 has finished (from time 0) "
+        "and stays",
+        "robot 1 leaves cell (1, 0) at time 2, where robot 0 has finished (from time 0) and stays",
+    ]
