@@ -24,22 +24,9 @@ import numpy as np
 from mapf_gym.errors import InvalidInstanceError, MapFormatError, ScenarioFormatError
 from mapf_gym.maps.grid import BLOCKED_CHARS, PASSABLE_CHARS, GridMap
 from mapf_gym.maps.instance import Instance
+from mapf_gym.textio import read_text
 
 PathLike = str | os.PathLike[str]
-
-
-def _read_lines(
-    path: PathLike, error: type[MapFormatError] | type[ScenarioFormatError]
-) -> list[str]:
-    try:
-        data = Path(path).read_bytes()
-    except OSError as exc:
-        raise error(f"cannot read file: {exc.strerror or exc}", path) from exc
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise error(f"not UTF-8 text (byte {exc.start})", path) from exc
-    return text.splitlines()
 
 
 def parse_map(text: str, name: str = "", path: PathLike | None = None) -> GridMap:
@@ -103,9 +90,8 @@ def parse_map(text: str, name: str = "", path: PathLike | None = None) -> GridMa
 
 def read_map(path: PathLike) -> GridMap:
     """Read a MovingAI ``.map`` file; the map's name is the file name without ``.map``."""
-    lines = _read_lines(path, MapFormatError)
     name = Path(path).name.removesuffix(".map")
-    return parse_map("\n".join(lines), name=name, path=path)
+    return parse_map(read_text(path, MapFormatError), name=name, path=path)
 
 
 def format_map(grid: GridMap) -> str:
@@ -171,7 +157,7 @@ def parse_scen(text: str, path: PathLike | None = None) -> list[ScenarioEntry]:
 
 def read_scen(path: PathLike) -> list[ScenarioEntry]:
     """Read every entry of a MovingAI ``.scen`` file."""
-    return parse_scen("\n".join(_read_lines(path, ScenarioFormatError)), path=path)
+    return parse_scen(read_text(path, ScenarioFormatError), path=path)
 
 
 def instance_from_entries(

@@ -34,6 +34,7 @@ import numpy as np
 from mapf_gym.errors import ConfigError, PlanFormatError
 from mapf_gym.plan.io_json import MAX_CELL, format_json_plan, parse_json_plan
 from mapf_gym.plan.types import MODELS, Plan, RobotPath
+from mapf_gym.textio import read_text
 
 PathLike = str | os.PathLike[str]
 
@@ -313,15 +314,7 @@ def read_plan(
     path: PathLike, format: str | None = None, order: str | None = None, model: str | None = None
 ) -> Plan:
     """Read a plan file (see :func:`parse_plan` for the arguments)."""
-    try:
-        data = Path(path).read_bytes()
-    except OSError as exc:
-        raise PlanFormatError(f"cannot read file: {exc.strerror or exc}", path) from None
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise PlanFormatError(f"not UTF-8 text (byte {exc.start})", path) from None
-    return parse_plan(text, format, order, model, path)
+    return parse_plan(read_text(path, PlanFormatError), format, order, model, path)
 
 
 def _dense(path: RobotPath, end: int, i: int, fmt: str) -> np.ndarray:
