@@ -226,6 +226,9 @@ def _parse_lacam(text: str, order: str, path: PathLike | None) -> tuple[list[Rob
 def detect_format(text: str, path: PathLike | None = None) -> str:
     """Tell the format of plan text from its first non-blank line.
 
+    Text starting with ``{``, or from a file whose name ends in ``.json``, is ``json`` (so a
+    malformed JSON file gets the JSON parser's error with line and column).
+
     Raises:
         PlanFormatError: if the text looks like none of :data:`FORMATS`.
 
@@ -236,7 +239,7 @@ def detect_format(text: str, path: PathLike | None = None) -> str:
     first = re.search(r"\S", text)
     if first is None:
         raise PlanFormatError("empty plan file", path)
-    if text[first.start()] == "{":
+    if text[first.start()] == "{" or (path is not None and _is_json_name(path)):
         return "json"
     start = first.start()
     end = text.find("\n", start)
@@ -257,6 +260,10 @@ def detect_format(text: str, path: PathLike | None = None) -> str:
         path,
         no,
     )
+
+
+def _is_json_name(path: PathLike) -> bool:
+    return os.fspath(path).lower().endswith(".json")
 
 
 def _check_choice(name: str, value: str | None, choices: tuple[str, ...]) -> None:

@@ -267,6 +267,36 @@ def test_detect_format():
         detect_format("Agent 0:(1,2,3,4)->")
 
 
+@pytest.mark.parametrize(
+    "name, text, line, column",
+    [
+        ("plan.json", "garbage\n", 1, 1),  # a .json file is JSON whatever it starts with
+        ("PLAN.JSON", "\n\n  [1, 2,\n", 4, 1),  # ends inside the list
+        ("p.json", '{"format": "mapf-gym-plan",\n "version": 1,\n "paths": [}', 3, 12),
+        ("p.txt", '  {"format": "mapf-gym-plan", }', 1, 31),  # '{' means JSON too
+    ],
+)
+def test_malformed_json_files_report_the_json_error(tmp_path, name, text, line, column):
+    f = tmp_path / name
+    f.write_text(text)
+    assert detect_format(text, f) == "json"
+    with pytest.raises(PlanFormatError, match=f"invalid JSON: .* at column {column}$") as info:
+        read_plan(f)
+    assert info.value.path == str(f) and info.value.line == line
+    assert "unknown plan format" not in str(info.value)
+
+
+def test_json_name_does_not_hide_an_empty_file_or_a_forced_format(tmp_path):
+    empty = tmp_path / "empty.json"
+    empty.write_text("  \n")
+    with pytest.raises(PlanFormatError, match="empty plan file"):
+        read_plan(empty)
+    timed = tmp_path / "timed.json"
+    timed.write_text("Agent 0:(1,2,0)->(2,2,1)->\n")
+    assert read_plan(timed, format="timed").paths[0].cells.tolist() == [[1, 2], [2, 2]]
+    assert detect_format("Agent 0:(1,2,0)->", "timed.txt") == "timed"
+
+
 def test_bad_arguments_raise_config_error():
     with pytest.raises(ConfigError, match="format"):
         parse_plan("Agent 0:(1,2,0)->", format="csv")
