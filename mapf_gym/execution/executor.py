@@ -39,8 +39,17 @@ from mapf_gym.execution import kernels as K
 from mapf_gym.execution.latency import LatencyQueue, has_latency
 from mapf_gym.execution.recording import TrajectoryRecorder
 from mapf_gym.execution.segments import MOVE, TURN, check_actions, straight_runs
-from mapf_gym.execution.stall import describe_stall
+from mapf_gym.execution.stall import describe_stall, stall_clock_rate
 from mapf_gym.sim.trajectory import Trajectory
+
+
+def _as_generator(seed: Any) -> np.random.Generator:
+    """A generator from a seed (int >= 0) or a generator; ConfigError otherwise."""
+    if isinstance(seed, np.random.Generator):
+        return seed
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigError(f"seed must be an int >= 0 or a numpy Generator, got {seed!r}")
+    return np.random.default_rng(int(seed))
 
 
 def _controller_modes() -> tuple[int, int, int]:
@@ -59,13 +68,19 @@ class ADGExecutor:
         controller: a :class:`mapf_gym.sim.MotionController` for the same robots.
         uncertainty: an uncertainty model (``mapf_gym.sim.uncertainty``), or ``None`` for the
             world's own (the world applies it to the motion; the executor uses its release
-            latency). Given to a world without one, it is attached to the world.
+            latency). Given to a world without one, a copy of it is attached to the world;
+            given to a world that has one, it must be the world's model or the template the
+            world copied. Either way the executor works on the world's own copy
+            (:attr:`uncertainty`), so executors built from one model object are independent.
         rng: the random generator the uncertainty model draws from (required when there is
-            an uncertainty model); every :meth:`reset` continues its stream.
+            an uncertainty model); every :meth:`reset` continues its stream, unless given a
+            ``seed`` (``reset(seed=s)`` is ``ex.rng = np.random.default_rng(s); ex.reset()``,
+            and reproduces a fresh ``make_executor(..., seed=s)`` run exactly).
         stall_time: seconds without progress (no action completed and no driven robot, i.e.
             one with a commanded speed, moved more than ``stall_distance``; robots merely
             pushed around by disturbances do not count) after which execution ends as
-            ``"stalled"``.
+            ``"stalled"``. Time in which the policy hook holds back a robot that has work
+            to do does not count (see :meth:`step`).
         stall_distance: metres a robot must move to count as progress.
         overshoot_tolerance: metres a robot may come to rest beyond a drive target (e.g. with
             speed noise; robots never reverse) and still count as on it, before a turn or at
@@ -76,10 +91,11 @@ class ADGExecutor:
     Observable state (read-only arrays, ``[N]`` unless stated): ``current`` (next local
     action of each robot), ``released`` (one past the last released local action),
     ``num_actions``, ``finished``, ``finish_times`` (s, ``nan`` until finished), ``mode``
-    (controller mode), ``targets`` (``[N, 2]`` m), ``time`` (s), ``status`` (``None``
-    while running). ``tracker`` is the :class:`~mapf_gym.adg.ADGTracker` holding the
-    releases (read it; completing actions on it is the executor's job): with communication
-    latency its ``next_action`` lags ``current``, as completions reach it late.
+    (controller mode), ``targets`` (``[N, 2]`` m), ``policy_held`` (robots the last step's
+    policy input stopped), ``time`` (s), ``status`` (``None`` while running). ``tracker``
+    is the :class:`~mapf_gym.adg.ADGTracker` holding the releases (read it; completing
+    actions on it is the executor's job): with communication latency its ``next_action``
+    lags ``current``, as completions reach it late.
     """
 
     def __init__(
@@ -96,12 +112,12 @@ class ADGExecutor:
         max_time: float | None = None,
         record_rate: float | None = None,
     ):
-        if uncertainty is None:
-            uncertainty = world.uncertainty
-        elif world.uncertainty is None:
-            world.uncertainty = uncertainty
-        elif world.uncertainty is not uncertainty:
-            raise ConfigError("the world already has another uncertainty model")
+        if uncertainty is not None:
+            if world.uncertainty is None:
+                world.uncertainty = uncertainty  # the world stores its own copy
+            elif not world.owns_model(uncertainty):
+                raise ConfigError("the world already has another uncertainty model")
+        uncertainty = world.uncertainty
         if uncertainty is not None and rng is None:
             raise ConfigError("an uncertainty model needs an explicit rng")
         if not stall_time > 0 or not stall_distance > 0:
@@ -194,8 +210,19 @@ class ADGExecutor:
         longest = float(per_robot.max()) if len(per_robot) else 0.0
         return 600.0 + 20.0 * longest
 
-    def reset(self) -> None:
-        """Put every robot back on its start pose and forget all progress."""
+    def reset(self, seed: int | np.random.Generator | None = None) -> None:
+        """Put every robot back on its start pose and forget all progress.
+
+        Args:
+            seed: a new seed (int >= 0) or generator for the uncertainty model's random
+                stream (Gymnasium style): ``reset(seed=s)`` reproduces a fresh executor built
+                with ``make_executor(..., seed=s)`` exactly. ``None`` continues :attr:`rng`.
+
+        Raises:
+            ConfigError: if ``seed`` is not an int >= 0 or a ``numpy.random.Generator``.
+        """
+        if seed is not None:
+            self.rng = _as_generator(seed)
         n = self.num_robots
         angles = HEADING_ANGLES[self._start_headings].astype(np.float64)
         seed = self.rng if self.uncertainty is not None else None
@@ -218,7 +245,10 @@ class ADGExecutor:
         self._message = ""
         self._stalled: tuple[int, ...] = ()
         self._anchor = self._start_positions.copy()
-        self._last_progress = 0.0
+        self._idle = 0.0  # control steps without progress, not counting policy holds
+        self._idle_held = False  # whether the policy held robots during the idle time
+        self._clock_rate = 1.0
+        self._held = np.zeros(n, dtype=bool)
         if self._recorder is not None:
             self._recorder.clear()
         self._changed = np.zeros(n, dtype=bool)
@@ -235,26 +265,39 @@ class ADGExecutor:
     def step(self, speed_scale: np.ndarray | None = None, hold: np.ndarray | None = None) -> bool:
         """Simulate one control step; returns True once the execution has ended.
 
+        The policy's restraint is not blamed on the robots: the stall clock (see
+        ``stall_time``) runs at the smallest ``speed_scale`` of the unfinished robots that
+        have work to do (an action released to them), and stops while one of them is held
+        (``hold`` or ``speed_scale == 0``); so holding robots forever ends the execution as
+        ``"timeout"`` at ``max_time``, whose message names the robots the policy held,
+        while stalls among robots the policy lets go are still detected.
+
         Args:
             speed_scale: optional float array ``[N]`` in ``[0, 1]`` multiplying each robot's
                 commanded linear and angular speed (a learned policy's slow-down).
             hold: optional bool array ``[N]``; held robots are commanded to stop this step.
+
+        Raises:
+            ConfigError: on a wrong shape or a ``nan`` in ``speed_scale``.
         """
         if self._status is not None:
             return True
         w = self.world
         mode = self._mode
+        held = scale = None
         if hold is not None:
             held = self._per_robot(hold, bool, "hold")
             mode = np.where(held, np.int8(self._hold_mode), mode)
-        v_cmd, w_cmd = self.controller.command(
-            w.positions, w.angles, w.speeds, mode, self._target_pos, self._target_angle
-        )
         if speed_scale is not None:
             scale = self._per_robot(speed_scale, np.float64, "speed_scale")
             if np.isnan(scale).any():
                 raise ConfigError("speed_scale must not contain nan")
             scale = np.clip(scale, 0.0, 1.0)
+        self._restrain(held, scale)
+        v_cmd, w_cmd = self.controller.command(
+            w.positions, w.angles, w.speeds, mode, self._target_pos, self._target_angle
+        )
+        if scale is not None:
             v_cmd, w_cmd = v_cmd * scale, w_cmd * scale
         w.step(v_cmd, w_cmd, v_ceiling=self.controller.speed_ceiling)  # stop-curve cap
         self._steps += 1
@@ -278,6 +321,21 @@ class ADGExecutor:
         self._record()
         self._check_end(nc > 0 or moved)
         return self._status is not None
+
+    def _restrain(self, held: np.ndarray | None, scale: np.ndarray | None) -> None:
+        """Note whom the policy stops this step and how fast the stall clock runs."""
+        if held is None and scale is None:
+            if self._clock_rate != 1.0 or self._held.any():
+                self._clock_rate = 1.0
+                self._held = np.zeros(self.num_robots, dtype=bool)
+            return
+        stopped = np.zeros(self.num_robots, dtype=bool) if held is None else held.copy()
+        if scale is not None:
+            stopped |= scale == 0.0
+        self._held = stopped
+        self._clock_rate = stall_clock_rate(
+            self._mode != self._hold_mode, self._finished, stopped, scale
+        )
 
     def _per_robot(self, value: Any, dtype: Any, name: str) -> np.ndarray:
         arr = np.asarray(value, dtype=dtype)
@@ -316,9 +374,13 @@ class ADGExecutor:
             return
         if progressed:
             self._anchor = np.array(w.positions, dtype=np.float64)
-            self._last_progress = w.time
-        elif w.time - self._last_progress >= self.stall_time:
-            self._status = "stalled"
+            self._idle = 0.0
+            self._idle_held = False
+        else:
+            self._idle += self._clock_rate
+            self._idle_held |= self._clock_rate < 1.0
+            if self._idle * self.robot.control_dt >= self.stall_time - 1e-9:
+                self._status = "stalled"
         if self._status is None and w.time >= self.max_time - 1e-9:
             self._status = "timeout"
         if self._status is not None:
@@ -344,8 +406,21 @@ class ADGExecutor:
 
     @property
     def stalled_robots(self) -> tuple[int, ...]:
-        """Robots found stuck when the execution stalled or timed out."""
+        """Robots found stuck when the execution stalled or timed out.
+
+        Robots the policy held (:attr:`policy_held`) are named in :attr:`message`, not here.
+        """
         return self._stalled
+
+    @property
+    def policy_held(self) -> np.ndarray:
+        """``[N]`` bool: robots the last :meth:`step`'s ``hold`` or zero ``speed_scale`` stopped."""
+        return self._held.copy()
+
+    @property
+    def idle_held(self) -> bool:
+        """Whether the policy restrained robots with work since the last progress."""
+        return self._idle_held
 
     @property
     def steps(self) -> int:

@@ -1,4 +1,8 @@
-"""Explain why an execution stopped making progress: a deadlock or a stuck robot."""
+"""Stall detection helpers: how fast the stall clock runs, and why an execution stopped.
+
+An execution that stops making progress ends in a deadlock, with stuck robots, or with
+robots the policy holds back (which are named as such, never blamed as stuck).
+"""
 
 from __future__ import annotations
 
@@ -7,6 +11,33 @@ from typing import Any
 import numpy as np
 
 _SHOWN = 5
+
+
+def stall_clock_rate(
+    busy: np.ndarray, finished: np.ndarray, held: np.ndarray, scale: np.ndarray | None
+) -> float:
+    """How fast the stall clock runs this control step, in ``[0, 1]``.
+
+    The policy's restraint of a robot that has work to do explains a lack of progress, so
+    it slows the clock: it stops while such a robot is held, and otherwise runs at the
+    smallest speed scale of those robots (a robot at half speed gets twice the time to show
+    progress). Robots without work (finished, or waiting for a release) do not count.
+
+    Args:
+        busy: ``[N]`` bool, robots the executor is driving or turning (or settling).
+        finished: ``[N]`` bool, robots that have finished.
+        held: ``[N]`` bool, robots the policy stops this step.
+        scale: ``[N]`` speed scales in ``[0, 1]``, or ``None`` (all 1).
+
+    Returns:
+        The clock rate: 1 without restraint, 0 while a busy robot is held.
+    """
+    work = busy & ~finished
+    if (held & work).any():
+        return 0.0
+    if scale is None or not work.any():
+        return 1.0
+    return float(min(scale[work].min(), 1.0))
 
 
 def _wait_graph(ex: Any, robots: np.ndarray) -> dict[int, list[tuple[int, int]]]:
@@ -44,21 +75,24 @@ def describe_stall(ex: Any, status: str) -> tuple[tuple[int, ...], str]:
 
     A cycle of robots each waiting for the next one's action is reported as a deadlock;
     otherwise the unfinished robots that are not waiting for any release (they are executing
-    an action but not getting anywhere, e.g. physically blocked) are reported as stuck.
+    an action but not getting anywhere, e.g. physically blocked) are reported as stuck,
+    except those the policy holds (``ex.policy_held``), which are named as held, not blamed.
 
     Args:
         ex: the :class:`~mapf_gym.execution.ADGExecutor`.
         status: ``"stalled"`` or ``"timeout"``.
 
     Returns:
-        ``(robots, message)``.
+        ``(robots, message)``: the robots to blame (a deadlock cycle, or the stuck robots;
+        never a robot the policy held) and the message.
     """
     unfinished = np.flatnonzero(~ex.finished)
-    head = (
-        f"no progress for {ex.stall_time:g} s at t = {ex.time:.1f} s"
-        if status == "stalled"
-        else f"time limit of {ex.max_time:g} s reached"
-    )
+    if status == "stalled":
+        head = f"no progress for {ex.stall_time:g} s at t = {ex.time:.1f} s"
+        if ex.idle_held:
+            head += " (not counting the time the policy held robots back)"
+    else:
+        head = f"time limit of {ex.max_time:g} s reached"
     head += f" with {len(unfinished)} of {ex.num_robots} robots unfinished"
     graph = _wait_graph(ex, unfinished)
     cycle = _find_cycle(graph)
@@ -71,20 +105,36 @@ def describe_stall(ex: Any, status: str) -> tuple[tuple[int, ...], str]:
             parts.append(f"robot {r} (action {int(cur[r])}) waits for robot {nxt} action {act}")
         more = f" (+{len(cycle) - _SHOWN} more)" if len(cycle) > _SHOWN else ""
         return tuple(cycle), f"{head}: deadlock: " + "; ".join(parts) + more
-    stuck = [r for r in unfinished.tolist() if r not in graph]
-    if not stuck:
+    held = ex.policy_held
+    idle = [r for r in unfinished.tolist() if r not in graph]  # not waiting for a release
+    if not idle:
         return tuple(unfinished.tolist()), head
-    parts = []
-    targets = ex.targets
-    for r in stuck[:_SHOWN]:
-        if cur[r] >= n_act[r]:
-            parts.append(f"robot {r} has done its actions but is not at rest on its goal")
-        else:
-            x, y = targets[r].tolist()
-            parts.append(
-                f"robot {r} is stuck in action {int(cur[r])} of {int(n_act[r])} "
-                f"(target ({x:.2f}, {y:.2f}) m)"
-            )
+    stuck = [r for r in idle if not held[r]]
+    parts = [_held_part([r for r in idle if held[r]], cur, n_act)] if len(stuck) < len(idle) else []
+    parts += [_stuck_part(r, cur, n_act, ex.targets) for r in stuck[:_SHOWN]]
     more = f" (+{len(stuck) - _SHOWN} more)" if len(stuck) > _SHOWN else ""
-    waiting = f"; {len(graph)} robots wait for them" if graph else ""
+    waiting = ""
+    if graph:
+        waiting = "; 1 robot waits" if len(graph) == 1 else f"; {len(graph)} robots wait"
+        waiting += " for them" if len(idle) > 1 else " for it"
     return tuple(stuck), f"{head}: " + "; ".join(parts) + more + waiting
+
+
+def _stuck_part(r: int, cur: np.ndarray, n_act: np.ndarray, targets: np.ndarray) -> str:
+    """Why robot ``r``, not waiting for anyone, is not getting anywhere."""
+    if cur[r] >= n_act[r]:
+        return f"robot {r} has done its actions but is not at rest on its goal"
+    x, y = targets[r].tolist()
+    return (
+        f"robot {r} is stuck in action {int(cur[r])} of {int(n_act[r])} "
+        f"(target ({x:.2f}, {y:.2f}) m)"
+    )
+
+
+def _held_part(robots: list[int], cur: np.ndarray, n_act: np.ndarray) -> str:
+    """``"the policy holds robot 3 (in action 2 of 5), ..."``."""
+    shown = ", ".join(
+        f"robot {r} (in action {int(cur[r])} of {int(n_act[r])})" for r in robots[:_SHOWN]
+    )
+    more = f" (+{len(robots) - _SHOWN} more)" if len(robots) > _SHOWN else ""
+    return f"the policy holds {shown}{more}"

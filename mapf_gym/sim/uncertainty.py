@@ -20,6 +20,11 @@ ceiling (``v_ceiling=``, e.g. :attr:`mapf_gym.sim.MotionController.speed_ceiling
 bounds the forward speed after steps 1 and 2: noise may make a robot slower or faster than
 commanded, but never faster than the speed from which it can still stop at its target.
 
+Ownership: a model keeps its episode state (random stream, delays, noise factors) on itself,
+so the object given to a World (or to ``execute`` / ``make_executor``) is a template: each
+World deep-copies it, and several live Worlds or executors built from one model never share
+state. Read a running episode's state on ``world.uncertainty``.
+
 Models: :class:`RandomDelay`, :class:`SpeedNoise`, :class:`ActuationDisturbance`,
 :class:`CommunicationLatency`, combined with :class:`Composite` or ``+``. The default
 everywhere is no uncertainty (``None``).

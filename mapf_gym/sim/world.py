@@ -27,6 +27,7 @@ model's execution errors (zero for a robot commanded to rest).
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -62,12 +63,17 @@ class World:
         grid: the map; blocked cells become walls, the map's outside too.
         robot: physical parameters, limits and rates.
         uncertainty: optional perturbation model (see :mod:`mapf_gym.sim.uncertainty`),
-            applied by :meth:`step`; needs a seed at :meth:`reset`.
+            applied by :meth:`step`; needs a seed at :meth:`reset`. The object passed is a
+            template: the World keeps its own deep copy (as does every other World built
+            from it), so several live Worlds never share random streams or episode state.
         separation_horizon: bin size (m) of the minimum-separation check; separations below
             it are tracked exactly (default: one cell).
 
     Attributes:
-        grid, robot, uncertainty: as given.
+        grid, robot: as given.
+        uncertainty: the World's own copy of the model (``None`` for none); read its episode
+            state (e.g. ``RandomDelay.delayed``) here, not on the template. Assigning a model
+            stores a copy too (it takes effect at the next :meth:`reset`).
         space: the current ``pymunk.Space`` (rebuilt by every :meth:`reset`).
 
     Example:
@@ -92,8 +98,6 @@ class World:
             raise ConfigError(f"grid must be a GridMap, got {type(grid).__name__}")
         if not isinstance(robot, RobotModel):
             raise ConfigError(f"robot must be a RobotModel, got {type(robot).__name__}")
-        if uncertainty is not None and not isinstance(uncertainty, Uncertainty):
-            raise ConfigError(f"uncertainty must be an Uncertainty, got {uncertainty!r}")
         if not math.isclose(grid.cell_size, robot.cell_size):
             raise ConfigError(
                 f"grid cell size {grid.cell_size} m differs from RobotModel.cell_size "
@@ -101,7 +105,7 @@ class World:
             )
         self.grid = grid
         self.robot = robot
-        self.uncertainty = uncertainty
+        self.uncertainty = uncertainty  # a deep copy: see the property
         c = robot.cell_size
         self._walls = (
             np.concatenate(
@@ -138,6 +142,22 @@ class World:
         self._n = 0
 
     # ---- episode ---------------------------------------------------------------------------
+
+    @property
+    def uncertainty(self) -> Uncertainty | None:
+        """The World's own uncertainty model (a copy of the one given), or ``None``."""
+        return self._uncertainty
+
+    @uncertainty.setter
+    def uncertainty(self, model: Uncertainty | None) -> None:
+        if model is not None and not isinstance(model, Uncertainty):
+            raise ConfigError(f"uncertainty must be an Uncertainty, got {model!r}")
+        self._template = model
+        self._uncertainty = None if model is None else copy.deepcopy(model)
+
+    def owns_model(self, model: Uncertainty | None) -> bool:
+        """Whether ``model`` is this World's uncertainty model or the template it copies."""
+        return model is self._uncertainty or model is self._template
 
     def reset(
         self,

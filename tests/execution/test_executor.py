@@ -106,25 +106,111 @@ def test_latency_delays_others_but_not_the_robot_itself():
     assert late.finish_times[1] > base.finish_times[1] + 1.0
 
 
-def test_held_robot_stalls_execution_and_is_named():
-    inst = _row_instance([(1, 0), (0, 0)], [(5, 0), (4, 0)], [1, 1])
-    plan = Plan.from_cell_paths(
-        [
-            [(1, 0), (2, 0), (3, 0), (4, 0), (5, 0)],
-            [(0, 0), (0, 0), (1, 0), (2, 0), (3, 0), (4, 0)],
-        ]
-    )
-    ex = make_executor(plan, inst, stall_time=5.0)
+def test_held_robot_is_not_blamed_and_the_run_ends_by_timeout():
+    plan, inst = _follow_plan()
+    ex = make_executor(plan, inst, stall_time=5.0, max_time=30.0)
     hold = np.array([True, False])
-    steps = 0
     while not ex.step(hold=hold):
-        steps += 1
-        assert steps < 10_000
-    assert ex.status == "stalled"
-    assert ex.stalled_robots == (0,)
-    assert "robot 0 is stuck" in ex.message and "1 robots wait" in ex.message
+        pass
+    assert ex.status == "timeout" and ex.time == pytest.approx(30.0)  # not stalled at ~5 s
+    assert ex.stalled_robots == () and ex.policy_held.tolist() == [True, False]
+    assert "stuck" not in ex.message
+    assert "the policy holds robot 0 (in action 0 of 8)" in ex.message
+    assert "1 robot waits for it" in ex.message
     assert ex.waiting_on(1) and ex.waiting_on(1)[0][0] == 0
-    assert 5.0 <= ex.time <= 8.0  # robot 1 drives up to robot 0 first, then waits 5 s
+
+
+@pytest.mark.parametrize("how", ["hold", "speed_scale"])
+def test_policy_stopping_everyone_forever_ends_as_timeout(how):
+    plan, inst = _follow_plan()
+    ex = make_executor(plan, inst, stall_time=2.0, max_time=15.0)
+    kwargs = {"hold": np.ones(2, bool)} if how == "hold" else {"speed_scale": np.zeros(2)}
+    while not ex.step(**kwargs):
+        pass
+    assert ex.status == "timeout" and ex.time == pytest.approx(15.0)
+    assert ex.stalled_robots == () and "the policy holds robot 0" in ex.message
+
+
+def test_released_hold_resumes_and_completes():
+    plan, inst = _follow_plan()
+    ex = make_executor(plan, inst, stall_time=5.0)
+    hold = np.array([True, True])
+    while ex.time < 20.0:  # four stall times held
+        assert not ex.step(hold=hold)
+    while not ex.step(hold=np.zeros(2, bool)):
+        pass
+    assert ex.status == "completed" and ex.finish_times.min() > 20.0
+
+
+def test_slow_policy_stretches_the_stall_clock():
+    # a turn at a tenth of the speed takes 30 s without progress: longer than stall_time
+    inst = _row_instance([(0, 0)], [(1, 0)], [0])
+    ex = make_executor(Plan.from_cell_paths([[(0, 0), (1, 0)]]), inst, stall_time=10.0)
+    while not ex.step(speed_scale=np.array([0.1])):
+        pass
+    assert ex.status == "completed" and ex.finish_times[0] > 30.0
+
+
+def _walled_executor(**kw):
+    """Robot 0 drives into a wall at (3, 0) its ADG does not know of; robot 1 has no actions."""
+    from mapf_gym.adg import build_adg
+    from mapf_gym.sim import MotionController, World
+
+    inst = _row_instance([(0, 0), (5, 0)], [(4, 0), (5, 0)], [1, 1])
+    plan = Plan.from_cell_paths([[(x, 0) for x in range(5)], [(5, 0)]])
+    world = World(GridMap.from_ascii("...@.."))
+    ctrl = MotionController(world.robot, 2)
+    return ADGExecutor(world, build_adg(plan, inst), ctrl, stall_time=5.0, **kw)
+
+
+@pytest.mark.parametrize("jitter", [False, True])
+def test_real_stall_is_detected_and_blamed_also_with_others_held(jitter):
+    from mapf_gym.sim.uncertainty import ActuationDisturbance
+
+    kw = {"uncertainty": ActuationDisturbance(0.05), "rng": np.random.default_rng(0)}
+    ex = _walled_executor(**(kw if jitter else {}))
+    while not ex.step(hold=np.array([False, True])):  # the policy holds robot 1 (no work)
+        pass
+    assert ex.status == "stalled" and ex.time < 15.0  # jitter does not hide it
+    assert ex.stalled_robots == (0,) and "robot 0 is stuck in action 4" in ex.message
+    assert "policy" not in ex.message
+
+
+def test_stall_while_a_busy_robot_was_held_says_so():
+    ex = _walled_executor()
+    while not ex.step():
+        pass
+    unheld = ex.time  # robot 0 reaches the wall at about 5 s and stalls 5 s later
+    ex.reset()
+    while ex.time < 8.0:
+        assert not ex.step()
+    for _ in range(100):  # a 10 s hold of the busy robot 0 stops the stall clock
+        assert not ex.step(hold=np.array([True, False]))
+    while not ex.step():
+        pass
+    assert ex.status == "stalled" and ex.stalled_robots == (0,)
+    assert ex.time == pytest.approx(unheld + 10.0)
+    assert "not counting the time the policy held robots back" in ex.message
+
+
+def test_reset_with_seed_reproduces_a_fresh_run():
+    plan, inst = _follow_plan()
+    model = RandomDelay(0.3, 3.0) + CommunicationLatency(0.5, 0.4)
+    fresh = execute(plan, inst, uncertainty=model, seed=7)
+    ex = make_executor(plan, inst, uncertainty=model, seed=1)
+    while not ex.step():
+        pass
+    assert ex.finish_times.tolist() != fresh.finish_times.tolist()
+    for seed in (7, np.random.default_rng(7)):
+        ex.reset(seed=seed)
+        while not ex.step():
+            pass
+        assert ex.finish_times.tolist() == fresh.finish_times.tolist()
+    from mapf_gym.errors import ConfigError
+
+    for bad in (-1, 2.5, "7", True):
+        with pytest.raises(ConfigError, match="seed"):
+            ex.reset(seed=bad)
 
 
 def test_timeout_and_speed_scale_hook():
@@ -220,22 +306,6 @@ def test_speed_noise_overshoot_still_turns_and_finishes():
             assert res.status == "completed", (model, seed, res.message)
 
 
-def test_stall_not_hidden_by_disturbance_jitter():
-    from mapf_gym.sim.uncertainty import ActuationDisturbance
-
-    inst = _row_instance([(1, 0), (0, 0)], [(5, 0), (4, 0)], [1, 1])
-    plan = Plan.from_cell_paths(
-        [
-            [(1, 0), (2, 0), (3, 0), (4, 0), (5, 0)],
-            [(0, 0), (0, 0), (1, 0), (2, 0), (3, 0), (4, 0)],
-        ]
-    )
-    ex = make_executor(plan, inst, uncertainty=ActuationDisturbance(0.05), seed=0, stall_time=5.0)
-    while not ex.step(hold=np.array([True, False])):
-        pass
-    assert ex.status == "stalled" and ex.time < 30.0
-
-
 def test_collect_result_of_a_stepped_executor():
     from mapf_gym.execution import collect_result
 
@@ -261,3 +331,56 @@ def test_policy_hook_rejects_wrong_shapes():
         ex.step(hold=np.array([True, False]))
     with pytest.raises(ConfigError, match="speed_scale"):
         ex.step(speed_scale=np.array([np.nan]))
+
+
+def _follow_plan():
+    inst = _row_instance([(1, 0), (0, 0)], [(5, 0), (4, 0)], [1, 1])
+    plan = Plan.from_cell_paths(
+        [
+            [(1, 0), (2, 0), (3, 0), (4, 0), (5, 0)],
+            [(0, 0), (0, 0), (1, 0), (2, 0), (3, 0), (4, 0)],
+        ]
+    )
+    return plan, inst
+
+
+def test_executors_sharing_one_model_are_independent():
+    from mapf_gym.execution import run_executor
+
+    plan, inst = _follow_plan()
+    model = RandomDelay(0.3, 3.0) + CommunicationLatency(0.5, 0.4)
+    fresh = {s: execute(plan, inst, uncertainty=model, seed=s) for s in (1, 2)}
+    assert fresh[1].aet != fresh[2].aet  # the seeds matter, so a mix-up would show
+    e1 = make_executor(plan, inst, uncertainty=model, seed=1)
+    e2 = make_executor(plan, inst, uncertainty=model, seed=2)  # built before e1 runs
+    assert e1.uncertainty is not model and e1.uncertainty is not e2.uncertainty
+    assert e1.uncertainty is e1.world.uncertainty
+    for ex, s in ((e1, 1), (e2, 2)):
+        res = run_executor(ex, seed=s)
+        assert res.status == "completed" and res.aet == fresh[s].aet
+        assert np.array_equal(res.finish_times, fresh[s].finish_times)
+    # stepping both at once, interleaved, changes nothing either
+    e1.reset(seed=1)
+    e2.reset(seed=2)
+    done = [False, False]
+    while not all(done):
+        done = [e1.step(), e2.step()]
+    assert e1.finish_times.tolist() == fresh[1].finish_times.tolist()
+    assert e2.finish_times.tolist() == fresh[2].finish_times.tolist()
+    assert not hasattr(model, "rng")  # the template itself is never reset
+
+
+def test_executor_accepts_the_worlds_template_and_rejects_another_model():
+    from mapf_gym.adg import build_adg
+    from mapf_gym.errors import ConfigError
+    from mapf_gym.sim import MotionController, World
+
+    plan, inst = _follow_plan()
+    model = RandomDelay(0.3, 3.0)
+    adg = build_adg(plan, inst)
+    world = World(inst.grid, uncertainty=model)
+    rng = np.random.default_rng(0)
+    ex = ADGExecutor(world, adg, MotionController(RobotModel(), 2), model, rng)
+    assert ex.uncertainty is world.uncertainty
+    with pytest.raises(ConfigError, match="another uncertainty"):
+        ADGExecutor(world, adg, MotionController(RobotModel(), 2), RandomDelay(0.3, 3.0), rng)

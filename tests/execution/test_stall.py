@@ -2,7 +2,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from mapf_gym.execution.stall import _find_cycle, describe_stall
+from mapf_gym.execution.stall import _find_cycle, describe_stall, stall_clock_rate
 
 
 def test_find_cycle_in_wait_graph():
@@ -12,8 +12,10 @@ def test_find_cycle_in_wait_graph():
     assert _find_cycle({0: [(1, 0)], 1: [(2, 3)]}) == []
 
 
-def _fake(waits, finished, current, num_actions):
+def _fake(waits, finished, current, num_actions, held=None, idle_held=False):
     return SimpleNamespace(
+        policy_held=np.zeros(len(finished), bool) if held is None else np.array(held),
+        idle_held=idle_held,
         finished=np.array(finished),
         current=np.array(current),
         num_actions=np.array(num_actions),
@@ -39,3 +41,29 @@ def test_describe_stall_names_stuck_robot_and_timeout():
     robots, msg = describe_stall(ex, "timeout")
     assert robots == (0,) and "time limit of 100 s" in msg
     assert "robot 0 has done its actions but is not at rest on its goal" in msg
+
+
+def test_describe_stall_names_held_robots_without_blame():
+    ex = _fake({2: [(0, 1)]}, [False, False, False], [1, 2, 0], [4, 4, 3], held=[1, 0, 0])
+    robots, msg = describe_stall(ex, "timeout")
+    assert robots == (1,)
+    assert "the policy holds robot 0 (in action 1 of 4)" in msg
+    assert "robot 1 is stuck in action 2 of 4" in msg and "robot 0 is stuck" not in msg
+    assert "1 robot waits for them" in msg
+    ex = _fake({1: [(0, 1)]}, [False, False], [1, 0], [4, 3], held=[1, 1], idle_held=True)
+    robots, msg = describe_stall(ex, "stalled")
+    assert robots == () and "stuck" not in msg and "1 robot waits for it" in msg
+    assert "not counting the time the policy held robots back" in msg
+
+
+def test_stall_clock_rate():
+    busy = np.array([True, True, False, True])
+    finished = np.array([False, False, False, True])
+    none = np.zeros(4, bool)
+    assert stall_clock_rate(busy, finished, none, None) == 1.0
+    assert stall_clock_rate(busy, finished, np.array([0, 1, 0, 0], bool), None) == 0.0
+    # holding a robot without work (waiting, or finished) does not stop the clock
+    assert stall_clock_rate(busy, finished, np.array([0, 0, 1, 1], bool), None) == 1.0
+    scale = np.array([0.5, 0.8, 0.0, 0.1])  # only busy, unfinished robots count
+    assert stall_clock_rate(busy, finished, none, scale) == 0.5
+    assert stall_clock_rate(np.zeros(4, bool), finished, none, scale) == 1.0

@@ -191,3 +191,34 @@ def test_bad_parameters():
         Composite([1])
     with pytest.raises(ConfigError, match="Generator"):
         SpeedNoise(0.1).reset(5, 3)
+
+
+def test_worlds_built_from_one_model_are_independent():
+    grid = GridMap(np.ones((3, 30), dtype=bool))
+    model = RandomDelay(0.5, 2.0) + SpeedNoise(0.1)
+    start = np.array([[0.5, 0.5], [0.5, 2.5]])
+
+    def speeds(worlds, seeds):
+        for w, s in zip(worlds, seeds):
+            w.reset(start, np.zeros(2), seed=s)
+        out = [[] for _ in worlds]
+        for _ in range(200):  # stepped in lock-step, interleaved
+            for w, rec in zip(worlds, out):
+                w.step(np.full(2, 0.5), np.zeros(2))
+                rec.append(w.speeds.copy())
+        return [np.array(r) for r in out]
+
+    (alone1,) = speeds([World(grid, uncertainty=model)], [1])
+    (alone2,) = speeds([World(grid, uncertainty=model)], [2])
+    w1, w2 = World(grid, uncertainty=model), World(grid, uncertainty=model)
+    assert w1.uncertainty is not model and w1.uncertainty is not w2.uncertainty
+    assert w1.owns_model(model) and w1.owns_model(w1.uncertainty)
+    assert not w1.owns_model(w2.uncertainty)
+    both1, both2 = speeds([w1, w2], [1, 2])
+    assert np.array_equal(both1, alone1) and np.array_equal(both2, alone2)
+    assert not np.array_equal(alone1, alone2)
+    assert not hasattr(model, "rng")  # the template itself is never reset
+    w1.uncertainty = None
+    assert w1.uncertainty is None
+    with pytest.raises(ConfigError, match="Uncertainty"):
+        w1.uncertainty = "delay"
