@@ -19,6 +19,7 @@ each improvement; the last yielded/returned is the result). Register it with
 
 from __future__ import annotations
 
+import math
 import time
 from abc import ABC
 from collections.abc import Callable, Iterator, Sequence
@@ -211,8 +212,14 @@ class Planner(ABC):  # noqa: B024 - hooks have defaults; subclasses override one
     def _setup(
         self, model: str | MAPFModel, k: float, time_limit: float, seed: int
     ) -> tuple[MAPFModel, Timer]:
-        if not time_limit > 0:
-            raise ConfigError(f"time_limit must be > 0 seconds, got {time_limit}")
+        try:
+            finite = math.isfinite(time_limit) and time_limit > 0
+        except TypeError:
+            finite = False
+        if not finite:
+            raise ConfigError(
+                f"time_limit must be a finite number of seconds > 0, got {time_limit!r}"
+            )
         if int(seed) != seed:
             raise ConfigError(f"seed must be an integer, got {seed!r}")
         model_obj = resolve_model(model, k)
