@@ -130,7 +130,8 @@ def save_gif(
 
     Raises:
         ConfigError: on non-positive fps/speedup/scale, an empty trajectory, a non-finite
-            pose, or too many distinct colours.
+            pose, too many distinct colours, or a file that cannot be written (an
+            ``OSError``: missing folder, a directory, no permission; the message names it).
     """
     times, _ = _plan_frames(trajectory, fps, speedup, int(max_frames))
     n = trajectory.num_robots
@@ -164,13 +165,16 @@ def save_gif(
     durations = [frame_ms] * len(frames)
     durations[-1] += GIF_HOLD_LAST_MS
     out = Path(path)
-    frames[0].save(
-        out,
-        format="GIF",
-        save_all=True,
-        append_images=frames[1:],
-        duration=durations,
-        loop=0,
-        optimize=True,
-    )
+    try:
+        frames[0].save(
+            out,
+            format="GIF",
+            save_all=True,
+            append_images=frames[1:],
+            duration=durations,
+            loop=0,
+            optimize=True,
+        )
+    except OSError as exc:
+        raise ConfigError(f"cannot write GIF {out}: {exc.strerror or exc}") from exc
     return out

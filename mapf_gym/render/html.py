@@ -203,11 +203,15 @@ def save_html(
         The path written.
 
     Raises:
-        ConfigError: see :func:`encode_replay`.
+        ConfigError: see :func:`encode_replay`; also if the file cannot be written (an
+            ``OSError``: missing folder, a directory, no permission; the message names it).
     """
     data = encode_replay(trajectory, grid, fps=fps, compress=compress)
     data["autoplay"] = bool(autoplay)
     data["title"] = title
     out = Path(path)
-    out.write_text(build_page(data, title), encoding="utf-8")
+    try:
+        out.write_text(build_page(data, title), encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"cannot write HTML {out}: {exc.strerror or exc}") from exc
     return out
