@@ -286,6 +286,8 @@ def resolve_instance(
     agents: int | None = None,
     data_dir: PathLike | None = None,
     seed: int | None = None,
+    *,
+    allow_random: bool = True,
 ) -> Instance:
     """Build the instance the CLI asks for.
 
@@ -298,12 +300,14 @@ def resolve_instance(
         data_dir: the data folder (see :func:`data_dir`).
         seed: seed of generated substitutes (map and random instance); ``None`` means
             :data:`FALLBACK_SEED`, so runs stay reproducible.
+        allow_random: if False, a missing scenario raises :class:`DataNotFoundError` instead
+            of being replaced by a random instance (for plans, which solve one instance).
 
     A scenario written for another map name is used, with a ``UserWarning``.
 
     When the map is generated (no data on disk) and the scenario, given by short name, is
     not on disk either, a random instance of ``agents`` robots is drawn from ``seed``
-    instead, with a :class:`GeneratedMapWarning`.
+    instead, with a :class:`GeneratedMapWarning` (unless ``allow_random`` is False).
 
     Raises:
         DataNotFoundError: if a needed file is missing and no substitute applies.
@@ -324,9 +328,14 @@ def resolve_instance(
     scen_text = "random-1" if scen is None else os.fspath(scen)
     try:
         scen_path = _find_scen(source.name, scen_text, _root(data_dir), near)
-    except DataNotFoundError:
+    except DataNotFoundError as exc:
         if not source.generated or _looks_like_path(scen_text):
             raise
+        if not allow_random:
+            raise DataNotFoundError(
+                f"benchmark map {source.name!r} and its scenario {scen_text!r} are not in "
+                f"{_root(data_dir)} (a random instance is not a substitute here); {_HOW_TO_GET}"
+            ) from exc
         return _random_fallback(grid, scen_text, agents, seed)
     entries = read_scen(scen_path)
     k = len(entries) if agents is None else int(agents)
