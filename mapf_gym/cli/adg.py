@@ -1,31 +1,26 @@
 """``mapf-gym adg``: build the Action Dependency Graph of a plan file and print its features.
 
 ``mapf-gym adg --map M [--scen S] --plan P [--agents N] [--no-split] [--validate]
-[--format F] [--order xy|yx] [--model MODEL] [--json]``
+[--format F] [--order xy|yx] [--model MODEL] [--data-dir DIR] [--json]``
 
-Exit code 0 on success, 1 when the plan is invalid or its ADG has a cycle, 2 when a file is
-malformed or missing.
+Exit code 0 on success, 1 when the plan is invalid or its ADG has a cycle (with ``--json``
+the error object lists the ``robots`` and ``actions`` of the cycle), 2 for bad input: a
+malformed or missing file, missing benchmark data (never replaced by a random instance) or a
+bad option.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 import time
 
-from mapf_gym.adg import build_adg
-from mapf_gym.adg.features import FEATURES
 from mapf_gym.cli.common import (
-    EXIT_INVALID,
     EXIT_OK,
     add_json_flag,
     add_plan_input_args,
     emit,
     load_plan_and_instance,
 )
-from mapf_gym.errors import ADGCycleError
-from mapf_gym.plan import check_plan
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -36,7 +31,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=(
             "Turn a plan into the Action Dependency Graph that execution follows and print "
             "its features (sum of costs, edges, conflict pairs, critical path, ...). Exit "
-            "code 0 = built, 1 = invalid plan or dependency cycle, 2 = malformed input."
+            "code 0 = built, 1 = invalid plan or dependency cycle, 2 = bad input (malformed "
+            "or missing files, missing benchmark data, bad options)."
         ),
     )
     add_plan_input_args(parser)
@@ -53,15 +49,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=run)
 
 
-def _text(result: dict) -> str:
+def _text(result: dict, features: tuple[str, ...]) -> str:
     lines = [
         f"plan: {result['plan']} (model {result['model']})",
         f"instance: {result['instance']}",
         f"split moves: {'yes' if result['split_moves'] else 'no'}",
         f"build time: {result['build_seconds'] * 1000:.1f} ms",
     ]
-    width = max(len(k) for k in FEATURES)
-    for key in FEATURES:
+    width = max(len(k) for k in features)
+    for key in features:
         value = result[key]
         shown = f"{value:.6g}" if isinstance(value, float) else str(value)
         lines.append(f"{key:<{width}}  {shown}")
@@ -69,27 +65,21 @@ def _text(result: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Build the ADG and print its features; returns the exit code."""
-    plan, instance = load_plan_and_instance(args)
+    """Build the ADG and print its features; returns the exit code.
+
+    Raises:
+        ADGCycleError: if the ADG has a cycle (exit code 1; it names robots and actions).
+        InvalidPlanError: with ``--validate``, if the plan is invalid (exit code 1).
+    """
+    from mapf_gym.adg import build_adg
+    from mapf_gym.adg.features import FEATURES
+    from mapf_gym.plan import check_plan
+
+    plan, instance, _ = load_plan_and_instance(args)
     if args.validate:
         check_plan(plan, instance)
     start = time.perf_counter()
-    try:
-        adg = build_adg(plan, instance, split_moves=args.split_moves)
-    except ADGCycleError as exc:
-        if args.json:
-            print(
-                json.dumps(
-                    {
-                        "error": "ADGCycleError",
-                        "message": str(exc),
-                        "robots": getattr(exc, "robots", []),
-                        "actions": getattr(exc, "actions", []),
-                    }
-                )
-            )
-        print(f"mapf-gym: error: {exc}", file=sys.stderr)
-        return EXIT_INVALID
+    adg = build_adg(plan, instance, split_moves=args.split_moves)
     seconds = time.perf_counter() - start
     result = {
         "plan": str(args.plan),
@@ -99,5 +89,5 @@ def run(args: argparse.Namespace) -> int:
         "build_seconds": seconds,
         **adg.features(),
     }
-    emit(args, result, _text(result))
+    emit(args, result, _text(result, FEATURES))
     return EXIT_OK

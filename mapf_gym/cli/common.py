@@ -1,25 +1,138 @@
-"""Helpers shared by the CLI subcommands: JSON output, errors, common arguments."""
+"""Helpers shared by the CLI subcommands: JSON output, errors, checked arguments.
+
+Exit codes of every ``mapf-gym`` command: :data:`EXIT_OK` (0) on success,
+:data:`EXIT_INVALID` (1) for an invalid plan or a failed run (no solution, planner timeout,
+ADG cycle, execution that stalled or timed out), :data:`EXIT_BAD_INPUT` (2) for bad input
+(malformed or missing files, missing benchmark data, bad options) and :data:`EXIT_PIPE`
+(141) when stdout was closed early (``mapf-gym ... | head``).
+
+This module imports nothing heavy (numba kernels, planners, the executor) at import time,
+so ``mapf-gym --help`` stays fast.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import os
 import sys
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
-import numpy as np
-
-from mapf_gym.errors import ConfigError, DataFormatError, InvalidPlanError, MAPFGymError
+from mapf_gym.errors import (
+    ADGCycleError,
+    ConfigError,
+    DataFormatError,
+    DataNotFoundError,
+    ExecutionError,
+    InvalidPlanError,
+    MAPFGymError,
+    NoSolutionError,
+    PlanFormatError,
+    PlannerTimeoutError,
+)
 
 if TYPE_CHECKING:
     from mapf_gym.maps.instance import Instance
     from mapf_gym.plan.types import Plan
 
-#: Exit codes: 0 success, 1 an invalid plan or a failed run, 2 bad input (file, format, args).
-EXIT_OK, EXIT_INVALID, EXIT_BAD_INPUT = 0, 1, 2
+#: Exit codes: 0 success, 1 an invalid plan or a failed run, 2 bad input (file, format, args),
+#: 141 (128 + SIGPIPE) when stdout was closed by its reader.
+EXIT_OK, EXIT_INVALID, EXIT_BAD_INPUT, EXIT_PIPE = 0, 1, 2, 141
+#: Errors that mean "the plan or the run failed" (exit 1); every other error is bad input.
+FAILURES: tuple[type[MAPFGymError], ...] = (
+    InvalidPlanError,
+    NoSolutionError,
+    PlannerTimeoutError,
+    ADGCycleError,
+    ExecutionError,
+)
+#: One sentence on exit codes for the ``--help`` text of every command.
+EXIT_CODES_HELP = (
+    "Exit code 0 = success, 1 = invalid plan or failed run, 2 = bad input (malformed or "
+    "missing files, missing benchmark data, bad options)."
+)
+
+
+class UsageError(ConfigError):
+    """A command line that argparse refused (unknown option, bad value, missing argument).
+
+    Attributes:
+        prog: the (sub)command at fault (``"mapf-gym execute"``).
+        usage: its usage text.
+    """
+
+    def __init__(self, message: str, prog: str = "mapf-gym", usage: str = ""):
+        self.prog = prog
+        self.usage = usage
+        super().__init__(message)
+
+
+class Parser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` that raises :class:`UsageError` instead of exiting on bad input.
+
+    So ``main`` reports argument errors like every other :class:`ConfigError` (exit code 2,
+    one JSON object with ``--json``); sub-parsers inherit the class.
+    """
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        """Raise :class:`UsageError` naming the program and the argument at fault."""
+        raise UsageError(message, self.prog, self.format_usage())
+
+
+def _number_type(
+    kind: type, low: float, inclusive: bool, name: str
+) -> Callable[[str], int | float]:
+    """An argparse ``type``: parse ``kind`` and require a finite value ``>= low`` (or ``>``)."""
+    what = "an integer" if kind is int else "a finite number"
+    bound = f"{'>=' if inclusive else '>'} {low:g}"
+
+    def parse(text: str) -> int | float:
+        try:
+            value = kind(text)
+        except (TypeError, ValueError):
+            value = None
+        ok = value is not None and math.isfinite(value)
+        if not ok or value < low or (value == low and not inclusive):
+            raise argparse.ArgumentTypeError(f"must be {what} {bound}, got {text!r}")
+        return value
+
+    parse.__name__ = parse.__qualname__ = name
+    parse.__doc__ = f"Parse {what} {bound} (argparse type; NaN and infinities are refused)."
+    return parse
+
+
+#: argparse types: finite numbers in range; a bad value is a usage error naming the option.
+non_negative_float = _number_type(float, 0.0, True, "non_negative_float")
+positive_float = _number_type(float, 0.0, False, "positive_float")
+non_negative_int = _number_type(int, 0, True, "non_negative_int")
+positive_int = _number_type(int, 1, True, "positive_int")
+
+
+def check_output_path(path: Path | None, option: str) -> None:
+    """Fail early when ``path`` cannot be written, before any long computation.
+
+    Args:
+        path: the file an option asks to write, or ``None`` (nothing to check).
+        option: the option name used in the message (``"--gif"``).
+
+    Raises:
+        ConfigError: if ``path`` is a directory, its folder does not exist, or the folder
+            (or an existing file) is not writable; the message names option and path.
+    """
+    if path is None:
+        return
+    folder = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise ConfigError(f"{option} {path}: is a directory, expected a file name")
+    if not folder.is_dir():
+        raise ConfigError(f"{option} {path}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ConfigError(f"{option} {path}: folder {folder} is not writable")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise ConfigError(f"{option} {path}: file exists and is not writable")
 
 
 def add_json_flag(parser: argparse.ArgumentParser) -> None:
@@ -29,6 +142,8 @@ def add_json_flag(parser: argparse.ArgumentParser) -> None:
 
 def to_jsonable(value: Any) -> Any:
     """Convert numpy scalars/arrays and non-finite floats into plain JSON values."""
+    import numpy as np
+
     if isinstance(value, Mapping):
         return {str(k): to_jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
@@ -50,27 +165,45 @@ def emit(args: argparse.Namespace, result: Mapping[str, Any], text: str) -> None
         print(text)
 
 
+def exit_code(exc: MAPFGymError) -> int:
+    """The exit code of an error: 1 for a failed plan or run, 2 for bad input.
+
+    >>> exit_code(NoSolutionError("no plan")), exit_code(ConfigError("bad"))
+    (1, 2)
+    """
+    return EXIT_INVALID if isinstance(exc, FAILURES) else EXIT_BAD_INPUT
+
+
 def report_error(exc: MAPFGymError, as_json: bool) -> int:
-    """Print an error without a traceback and return its exit code."""
-    code = EXIT_INVALID if isinstance(exc, InvalidPlanError) else EXIT_BAD_INPUT
+    """Print an error without a traceback and return its exit code (see :func:`exit_code`).
+
+    With ``as_json`` one JSON object goes to stdout: ``error`` (class name), ``message``, and
+    ``file``/``line`` for format errors, ``errors`` for invalid plans, ``robots``/``actions``
+    for ADG cycles. The message always goes to stderr too.
+    """
     if as_json:
         payload: dict[str, Any] = {"error": type(exc).__name__, "message": str(exc)}
         if isinstance(exc, DataFormatError):
             payload.update(file=exc.path, line=exc.line)
         if isinstance(exc, InvalidPlanError):
             payload["errors"] = exc.errors
-        print(json.dumps(payload))
-    print(f"mapf-gym: error: {exc}", file=sys.stderr)
-    return code
+        for key in ("robots", "actions"):
+            if hasattr(exc, key):
+                payload[key] = getattr(exc, key)
+        print(json.dumps(to_jsonable(payload)))
+    if isinstance(exc, UsageError):  # the way argparse reports it
+        print(f"{exc.usage.rstrip()}\n{exc.prog}: error: {exc}", file=sys.stderr)
+    else:
+        print(f"mapf-gym: error: {exc}", file=sys.stderr)
+    return exit_code(exc)
 
 
-def add_plan_input_args(parser: argparse.ArgumentParser, *, substitute_seed: bool = True) -> None:
+def add_plan_input_args(parser: argparse.ArgumentParser) -> None:
     """Add the arguments naming a plan file and the instance it solves.
 
     ``--map`` (file or benchmark name), ``--scen`` (file or short name, default
     ``random-1``), ``--plan``, ``--agents`` (default: the plan's robot count), ``--format``
-    (alias ``--plan-format``), ``--order``, ``--model``, ``--data-dir`` and, unless the command
-    has a ``--seed`` of its own, ``--seed`` for generated substitutes of missing data.
+    (alias ``--plan-format``), ``--order``, ``--model`` and ``--data-dir``.
     """
     from mapf_gym.plan import FORMATS, MODELS
 
@@ -80,7 +213,10 @@ def add_plan_input_args(parser: argparse.ArgumentParser, *, substitute_seed: boo
     )
     parser.add_argument("--plan", required=True, type=Path, help="the plan file")
     parser.add_argument(
-        "--agents", type=int, default=None, help="robots of the scenario (default: the plan's)"
+        "--agents",
+        type=non_negative_int,
+        default=None,
+        help="robots of the scenario (default: the plan's)",
     )
     parser.add_argument(
         "--format", "--plan-format", dest="format", choices=FORMATS, default=None,
@@ -91,23 +227,67 @@ def add_plan_input_args(parser: argparse.ArgumentParser, *, substitute_seed: boo
     )
     parser.add_argument("--model", choices=MODELS, default=None, help="override the plan's model")
     parser.add_argument("--data-dir", type=Path, default=None, help="benchmark data folder")
-    if substitute_seed:
-        parser.add_argument("--seed", type=int, default=None, help="seed of generated substitutes")
 
 
-def load_plan_and_instance(args: argparse.Namespace) -> tuple[Plan, Instance]:
+class PlanInput(NamedTuple):
+    """A plan file read from the command line and the instance it solves.
+
+    Attributes:
+        plan: the plan.
+        instance: the instance from ``--map``/``--scen``/``--agents``.
+        format: the plan file's format (given by ``--format`` or detected).
+    """
+
+    plan: Plan
+    instance: Instance
+    format: str
+
+
+def read_plan_text(path: Path) -> str:
+    """The text of a plan file, read once.
+
+    Raises:
+        PlanFormatError: if the file cannot be read or is not UTF-8 (naming the file).
+    """
+    try:
+        data = Path(path).read_bytes()
+    except OSError as exc:
+        raise PlanFormatError(f"cannot read file: {exc.strerror or exc}", path) from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise PlanFormatError(f"not UTF-8 text (byte {exc.start})", path) from None
+
+
+def load_plan_and_instance(args: argparse.Namespace) -> PlanInput:
     """Read ``args.plan`` and resolve the instance it solves (see :func:`add_plan_input_args`).
+
+    The plan file is read once. Benchmark data is never replaced by a random instance: a plan
+    checked against another instance would be reported wrong.
 
     Raises:
         ConfigError: for a negative ``--agents``; format errors name file and line.
+        DataNotFoundError: if the map or scenario is missing; the message tells how to get it.
     """
     from mapf_gym.maps.benchmarks import resolve_instance
-    from mapf_gym.plan import read_plan
+    from mapf_gym.plan.io import detect_format, parse_plan
 
     if args.agents is not None and args.agents < 0:
         raise ConfigError(f"--agents must be >= 0, got {args.agents}")
-    plan = read_plan(args.plan, args.format, args.order, args.model)
+    text = read_plan_text(args.plan)
+    fmt = args.format or detect_format(text, args.plan)
+    plan = parse_plan(text, fmt, args.order, args.model, path=args.plan)
     agents = plan.num_robots if args.agents is None else args.agents
-    seed = getattr(args, "seed", None)
-    instance = resolve_instance(args.map, args.scen, agents, args.data_dir, seed)
-    return plan, instance
+    try:
+        instance = resolve_instance(args.map, args.scen, agents, args.data_dir, allow_random=False)
+    except DataNotFoundError as exc:
+        raise DataNotFoundError(with_data_dir_hint(exc)) from None
+    return PlanInput(plan, instance, fmt)
+
+
+def with_data_dir_hint(exc: DataNotFoundError) -> str:
+    """The message of ``exc``, plus the ``--data-dir`` option when it says how to get data."""
+    text = str(exc)
+    if "mapf-gym data fetch" in text and "--data-dir" not in text:
+        text += ", or pass --data-dir DIR"
+    return text

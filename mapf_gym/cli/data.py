@@ -3,6 +3,8 @@
 * ``mapf-gym data fetch [--url BASE] [--dest DIR] [--force] [--timeout S] [--json]``
 * ``mapf-gym data list [--data-dir DIR] [--json]``
 * ``mapf-gym data path [--data-dir DIR] [--json]``
+
+Exit code 0 on success, 2 for bad input (a failed download, a bad option).
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from mapf_gym.cli.common import EXIT_OK, add_json_flag, emit
+from mapf_gym.cli.common import EXIT_OK, add_json_flag, emit, positive_float
 from mapf_gym.errors import DataNotFoundError
 from mapf_gym.maps.benchmarks import (
     ALIASES,
@@ -30,7 +32,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "data",
         help="download / list the MovingAI benchmark data",
-        description=f"Manage the MovingAI benchmark data folder (${DATA_ENV} or the user cache).",
+        description=f"Manage the MovingAI benchmark data folder (${DATA_ENV} or the user "
+        "cache). Exit code 0 = success, 2 = bad input (failed download, bad option).",
     )
     actions = parser.add_subparsers(dest="data_command", metavar="ACTION")
     actions.required = True
@@ -39,7 +42,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     fetch.add_argument("--url", help=f"base URL of the archives (default ${URL_ENV} or MovingAI)")
     fetch.add_argument("--dest", type=Path, help="target folder (default: the data folder)")
     fetch.add_argument("--force", action="store_true", help="download again even if present")
-    fetch.add_argument("--timeout", type=float, default=60.0, help="network timeout, seconds")
+    fetch.add_argument(
+        "--timeout", type=positive_float, default=60.0, help="network timeout, seconds (> 0)"
+    )
     add_json_flag(fetch)
     fetch.set_defaults(func=_fetch)
 

@@ -5,28 +5,34 @@
 ADG features. With ``--json`` it prints one object with the keys ``aet``, ``makespan``,
 ``status`` (``completed``, ``stalled`` or ``timeout``), ``contacts``, ``wall_contacts``,
 ``min_separation`` (m), ``sim_time``, ``wall_time`` (s), ``finish_times`` and the ADG
-features. The plan is validated first (``--no-validate`` skips that). Exit code 0 when
-every robot finished, 1 for an invalid plan or a run that stalled or timed out, 2 for bad
-input.
+features. The plan is validated first (``--no-validate`` skips that). The replay paths
+(``--gif``, ``--html``) are checked before any work. Exit code 0 when every robot finished,
+1 for an invalid plan or a run that stalled or timed out, 2 for bad input (malformed or
+missing files, missing benchmark data, which is never replaced by a random instance, bad
+options).
 """
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from mapf_gym.cli.common import (
     EXIT_INVALID,
     EXIT_OK,
     add_json_flag,
     add_plan_input_args,
+    check_output_path,
     emit,
     load_plan_and_instance,
+    non_negative_float,
+    non_negative_int,
+    positive_float,
 )
-from mapf_gym.errors import ConfigError
-from mapf_gym.execution.result import ExecutionResult
-from mapf_gym.robot import RobotModel
+
+if TYPE_CHECKING:
+    from mapf_gym.execution.result import ExecutionResult
 
 
 def add_execution_args(parser: argparse.ArgumentParser) -> None:
@@ -34,50 +40,50 @@ def add_execution_args(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("execution")
     g.add_argument(
         "--delay-prob",
-        type=float,
+        type=non_negative_float,
         default=0.0,
         metavar="P",
         help="random delays: probability per second that a robot stops (default 0)",
     )
     g.add_argument(
         "--delay-duration",
-        type=float,
+        type=non_negative_float,
         default=5.0,
         metavar="D",
         help="random delays: how long a delayed robot stops, seconds (default 5)",
     )
     g.add_argument(
         "--speed-noise",
-        type=float,
+        type=non_negative_float,
         default=0.0,
         metavar="STD",
         help="relative standard deviation of speed noise (default 0)",
     )
     g.add_argument(
         "--latency",
-        type=float,
+        type=non_negative_float,
         default=0.0,
         metavar="S",
         help="mean communication latency of releases, seconds (default 0)",
     )
     g.add_argument(
         "--latency-jitter",
-        type=float,
+        type=non_negative_float,
         default=0.0,
         metavar="S",
         help="jitter of the communication latency, seconds (default 0)",
     )
-    g.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    g.add_argument("--seed", type=non_negative_int, default=0, help="random seed (default 0)")
     g.add_argument(
         "--stall-time",
-        type=float,
+        type=positive_float,
         default=60.0,
         metavar="S",
         help="end as 'stalled' after this long without progress (default 60 s)",
     )
     g.add_argument(
         "--max-time",
-        type=float,
+        type=positive_float,
         default=None,
         metavar="S",
         help="end as 'timeout' at this simulated time (default: from the plan)",
@@ -89,14 +95,13 @@ def add_execution_args(parser: argparse.ArgumentParser) -> None:
 def build_uncertainty(args: argparse.Namespace) -> Any:
     """The uncertainty model the options ask for, or ``None`` for none.
 
+    The options are finite and >= 0 already (their argparse types check that).
+
     Raises:
-        ConfigError: on a negative or out-of-range parameter.
+        ConfigError: on inconsistent parameters (e.g. a latency jitter above its mean).
     """
     from mapf_gym.sim import uncertainty as u
 
-    for name in ("delay_prob", "delay_duration", "speed_noise", "latency", "latency_jitter"):
-        if getattr(args, name) < 0:
-            raise ConfigError(f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}")
     models = []
     if args.delay_prob > 0:
         models.append(u.RandomDelay(args.delay_prob, args.delay_duration))
@@ -109,10 +114,27 @@ def build_uncertainty(args: argparse.Namespace) -> Any:
     return models[0] if len(models) == 1 else u.Composite(models)
 
 
+def prepare_execution(args: argparse.Namespace) -> Any:
+    """Check the execution options before any work; returns :func:`build_uncertainty`'s model.
+
+    Raises:
+        ConfigError: if ``--gif`` / ``--html`` cannot be written (naming option and path,
+            see :func:`~mapf_gym.cli.common.check_output_path`) or the uncertainty options
+            are inconsistent.
+    """
+    check_output_path(args.gif, "--gif")
+    check_output_path(args.html, "--html")
+    return build_uncertainty(args)
+
+
 def write_replays(
     result: ExecutionResult, grid: Any, args: argparse.Namespace, title: str
 ) -> dict[str, str]:
-    """Write the GIF / HTML replays asked for; returns ``{"gif": path, "html": path}``."""
+    """Write the GIF / HTML replays asked for; returns ``{"gif": path, "html": path}``.
+
+    Raises:
+        ConfigError: if a file cannot be written (naming it).
+    """
     out: dict[str, str] = {}
     if result.trajectory is None:
         return out
@@ -149,16 +171,22 @@ def execute_and_report(
     args: argparse.Namespace,
     title: str,
     extra: dict[str, Any] | None = None,
+    *,
+    uncertainty: Any,
 ) -> int:
-    """Execute ``plan``, write replays, print the report; returns the exit code."""
+    """Execute ``plan``, write replays, print the report; returns the exit code.
+
+    ``uncertainty`` is the model :func:`prepare_execution` returned (``None`` for none).
+    """
     from mapf_gym.execution import execute
+    from mapf_gym.robot import RobotModel
 
     record = args.gif is not None or args.html is not None
     result = execute(
         plan,
         instance,
         RobotModel(),
-        build_uncertainty(args),
+        uncertainty,
         args.seed,
         record=record,
         stall_time=args.stall_time,
@@ -176,9 +204,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "execute",
         help="execute a plan on simulated robots (ADG-driven) and report AET",
         description="Execute a plan on simulated differential-drive robots, driven by its "
-        "action dependency graph; print AET, makespan, status, contacts and ADG features.",
+        "action dependency graph; print AET, makespan, status, contacts and ADG features. "
+        "Exit code 0 = every robot finished, 1 = invalid plan or a run that stalled or timed "
+        "out, 2 = bad input (malformed or missing files, missing benchmark data, bad options).",
     )
-    add_plan_input_args(parser, substitute_seed=False)
+    add_plan_input_args(parser)
     parser.add_argument(
         "--no-validate", action="store_true", help="execute without validating the plan first"
     )
@@ -190,8 +220,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def _execute(args: argparse.Namespace) -> int:
     from mapf_gym.plan.validate import check_plan
 
-    plan, instance = load_plan_and_instance(args)
+    uncertainty = prepare_execution(args)
+    plan, instance, _ = load_plan_and_instance(args)
     if not args.no_validate:
         check_plan(plan, instance)
     extra = {"map": str(args.map), "plan": str(args.plan), "robots": plan.num_robots}
-    return execute_and_report(plan, instance, args, f"mapf-gym execute: {args.plan.name}", extra)
+    title = f"mapf-gym execute: {args.plan.name}"
+    return execute_and_report(plan, instance, args, title, extra, uncertainty=uncertainty)

@@ -7,24 +7,35 @@
 ``--out`` writes the plan: ``.json`` keeps everything (headings, continuous times); any other
 suffix writes the ``Agent i:(x,y,t)->`` text format (headings are dropped there). A progress
 line goes to stderr (elapsed time; best sum of costs for anytime planners) unless ``--quiet``.
-Exit code 0 when solved, 1 when not solved (timeout, infeasible, failed), 2 for bad input.
+``--out`` is checked before planning. Exit code 0 when solved, 1 when not solved (timeout,
+infeasible, failed), 2 for bad input.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import threading
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from mapf_gym.cli.common import EXIT_INVALID, EXIT_OK, add_json_flag, emit
+from mapf_gym.cli.common import (
+    EXIT_INVALID,
+    EXIT_OK,
+    add_json_flag,
+    check_output_path,
+    emit,
+    non_negative_float,
+    non_negative_int,
+    positive_float,
+    positive_int,
+)
 from mapf_gym.errors import ConfigError
-from mapf_gym.maps.benchmarks import resolve_instance
-from mapf_gym.plan import validate
-from mapf_gym.plan.io import write_plan
-from mapf_gym.planners import PlanResult, available, get, model_names
+
+if TYPE_CHECKING:
+    from mapf_gym.planners import PlanResult
 
 #: Seconds between progress lines of a long search.
 PROGRESS_EVERY = 5.0
@@ -44,12 +55,29 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--scen", default=None, help="a .scen file or a short name like random-1 (default)"
     )
-    parser.add_argument("--agents", type=int, default=None, help="first N robots (default all)")
-    parser.add_argument("--planner", default="pbs", help=f"one of {', '.join(available())}")
-    parser.add_argument("--model", default="standard", help=f"one of {', '.join(model_names())}")
-    parser.add_argument("--k", type=float, default=0, help="k-robustness (default 0)")
-    parser.add_argument("--time-limit", type=float, default=60.0, help="seconds (default 60)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the planner (default 0)")
+    parser.add_argument(
+        "--agents", type=positive_int, default=None, help="first N robots (default all)"
+    )
+    parser.add_argument(
+        "--planner",
+        default="pbs",
+        help="a registered planner: pp, pp-restarts, pbs, cbs, lns, ... (default pbs; an "
+        "unknown name lists them all)",
+    )
+    parser.add_argument(
+        "--model",
+        default="standard",
+        help="MAPF model: standard, rotation or kinodynamic (default standard)",
+    )
+    parser.add_argument(
+        "--k", type=non_negative_float, default=0, help="k-robustness, >= 0 (default 0)"
+    )
+    parser.add_argument(
+        "--time-limit", type=positive_float, default=60.0, help="seconds, > 0 (default 60)"
+    )
+    parser.add_argument(
+        "--seed", type=non_negative_int, default=0, help="seed of the planner (default 0)"
+    )
     parser.add_argument(
         "--option", "-O", action="append", default=[], metavar="KEY=VALUE",
         help="planner option, e.g. -O order=shortest (repeatable)",
@@ -64,7 +92,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def parse_options(items: list[str]) -> dict[str, Any]:
     """``["order=shortest", "max_restarts=5"]`` -> ``{"order": "shortest", "max_restarts": 5}``.
 
-    Values are read as int, float, ``true``/``false``/``none`` or else kept as strings.
+    Values are read as int, float, ``true``/``false``/``none`` or else kept as strings; a
+    NaN or infinite number is refused.
 
     >>> parse_options(["a=1", "b=0.5", "c=true", "d=x", "e=none"])
     {'a': 1, 'b': 0.5, 'c': True, 'd': 'x', 'e': None}
@@ -88,6 +117,9 @@ def parse_options(items: list[str]) -> dict[str, Any]:
                     value = float(text)
                 except ValueError:
                     value = text
+                else:
+                    if not math.isfinite(value):
+                        raise ConfigError(f"planner option {item!r}: the value must be finite")
         out[key.strip().replace("-", "_")] = value
     return out
 
@@ -129,13 +161,15 @@ class _Progress:
 
 def run(args: argparse.Namespace) -> int:
     """Run the ``plan`` subcommand; returns the exit code."""
-    if args.agents is not None and args.agents < 1:
-        raise ConfigError(f"--agents must be >= 1, got {args.agents}")
-    if args.k < 0:
-        raise ConfigError(f"--k must be >= 0, got {args.k}")
-    if args.model in ("standard", "rotation") and int(args.k) != args.k:
+    from mapf_gym.maps.benchmarks import resolve_instance
+    from mapf_gym.plan import validate
+    from mapf_gym.plan.io import write_plan
+    from mapf_gym.planners import get
+
+    if args.model in ("standard", "rotation") and not float(args.k).is_integer():
         raise ConfigError(f"--k must be a whole number of timesteps for {args.model}")
     k = int(args.k) if float(args.k).is_integer() else float(args.k)
+    check_output_path(args.out, "--out")
     planner = get(args.planner, **parse_options(args.option))
     instance = resolve_instance(args.map, args.scen, args.agents, args.data_dir)
     with _Progress(args.planner, not args.quiet) as progress:
@@ -148,7 +182,7 @@ def run(args: argparse.Namespace) -> int:
     if result.plan is not None:
         out["valid"] = validate(result.plan, instance, k=k).valid
         if args.out is not None:
-            write_plan(result.plan, args.out, drop_headings=True)
+            write_plan(result.plan, args.out, drop_headings=True)  # names the file on failure
             out["out"] = str(args.out)
     emit(args, out, _text(out))
     return EXIT_OK if result.solved else EXIT_INVALID

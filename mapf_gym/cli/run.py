@@ -3,6 +3,11 @@
 With no arguments it plans the first 100 robots of the ``warehouse`` benchmark's
 ``random-1`` scenario with the default planner (PP on the standard model), executes the plan
 on simulated robots, prints AET and the ADG features and writes ``mapf-gym-run.html``.
+When the benchmark data is missing, ``run`` (which plans its own instance) uses a generated
+map and, without its scenario, a random instance drawn from ``--seed``, with a warning.
+
+The replay paths are checked before planning. Exit code 0 when every robot finished, 1 when
+the planner found no plan (or timed out) or the run stalled or timed out, 2 for bad input.
 """
 
 from __future__ import annotations
@@ -11,8 +16,8 @@ import argparse
 import time
 from pathlib import Path
 
-from mapf_gym.cli.common import add_json_flag
-from mapf_gym.cli.execute import add_execution_args, execute_and_report
+from mapf_gym.cli.common import add_json_flag, positive_float, positive_int
+from mapf_gym.cli.execute import add_execution_args, execute_and_report, prepare_execution
 from mapf_gym.errors import NoSolutionError, PlannerTimeoutError
 
 DEFAULT_MAP, DEFAULT_SCEN, DEFAULT_AGENTS = "warehouse", "random-1", 100
@@ -26,7 +31,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "run",
         help="plan, execute and replay an instance (default: 100 robots on warehouse)",
         description="Plan an instance, execute the plan on simulated robots driven by its "
-        "ADG, print AET and the ADG features, and write a replay.",
+        "ADG, print AET and the ADG features, and write a replay. Exit code 0 = every robot "
+        "finished, 1 = no plan found or a run that stalled or timed out, 2 = bad input.",
     )
     parser.add_argument(
         "--map",
@@ -38,9 +44,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "--agents",
-        type=int,
+        type=positive_int,
         default=DEFAULT_AGENTS,
-        help=f"number of robots (default {DEFAULT_AGENTS})",
+        help=f"number of robots, >= 1 (default {DEFAULT_AGENTS})",
     )
     parser.add_argument(
         "--planner", default=DEFAULT_PLANNER, help=f"planner name (default {DEFAULT_PLANNER})"
@@ -51,7 +57,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help=f"MAPF model: standard, rotation or kinodynamic (default {DEFAULT_MODEL})",
     )
     parser.add_argument(
-        "--time-limit", type=float, default=60.0, help="planner time limit, seconds (default 60)"
+        "--time-limit",
+        type=positive_float,
+        default=60.0,
+        help="planner time limit, seconds (default 60)",
     )
     parser.add_argument("--data-dir", type=Path, default=None, help="benchmark data folder")
     parser.add_argument(
@@ -66,15 +75,16 @@ def _run(args: argparse.Namespace) -> int:
     from mapf_gym.maps.benchmarks import resolve_instance
     from mapf_gym.planners import get
 
+    if args.gif is None and args.html is None and not args.no_replay:
+        args.html = DEFAULT_REPLAY
+    uncertainty = prepare_execution(args)  # replay paths and options checked before planning
+    planner = get(args.planner)
     instance = resolve_instance(
         args.map, args.scen, agents=args.agents, data_dir=args.data_dir, seed=args.seed
     )
-    planner = get(args.planner)
     started = time.perf_counter()
     result = planner.solve(instance, model=args.model, time_limit=args.time_limit, seed=args.seed)
     plan_time = time.perf_counter() - started
-    if args.gif is None and args.html is None and not args.no_replay:
-        args.html = DEFAULT_REPLAY
     plan = result.plan
     if plan is None or result.status != "solved":
         what = f"planner {args.planner!r} ({args.model} model) found no plan for {instance.name}"
@@ -92,4 +102,4 @@ def _run(args: argparse.Namespace) -> int:
         "plan_time": plan_time,
     }
     title = f"mapf-gym run: {extra['map']}, {instance.num_robots} robots, {args.planner}"
-    return execute_and_report(plan, instance, args, title, extra)
+    return execute_and_report(plan, instance, args, title, extra, uncertainty=uncertainty)

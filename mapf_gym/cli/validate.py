@@ -1,16 +1,18 @@
 """``mapf-gym validate``: check a plan file against a map and a scenario.
 
 ``mapf-gym validate --map M [--scen S] --plan P [--agents N] [--k K] [--format F]
-[--order xy|yx] [--model MODEL] [--json]``
+[--order xy|yx] [--model MODEL] [--data-dir DIR] [--json]``
 
 Prints the sum of costs, makespan, number of robots and the first errors found. Exit code
-0 when the plan is valid, 1 when it is not, 2 when a file is malformed or missing (the
-message names the file and line).
+0 when the plan is valid, 1 when it is not, 2 for bad input: a malformed file (the message
+names the file and line), missing benchmark data (never replaced by a random instance) or a
+bad option.
 """
 
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
 from mapf_gym.cli.common import (
     EXIT_INVALID,
@@ -19,8 +21,11 @@ from mapf_gym.cli.common import (
     add_plan_input_args,
     emit,
     load_plan_and_instance,
+    non_negative_float,
 )
-from mapf_gym.plan import Plan, ValidationReport, detect_format, validate
+
+if TYPE_CHECKING:
+    from mapf_gym.plan import Plan, ValidationReport
 
 #: Errors shown in the text output; the JSON output lists up to :data:`MAX_ERRORS`.
 SHOWN_ERRORS, MAX_ERRORS = 10, 100
@@ -34,17 +39,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=(
             "Check that a plan solves an instance under the rules of its MAPF model (start, "
             "goal, free cells, 4-neighbour moves, vertex/swap/k-robust conflicts, headings). "
-            "Exit code 0 = valid, 1 = invalid, 2 = malformed input."
+            "Exit code 0 = valid, 1 = invalid, 2 = bad input (malformed or missing files, "
+            "missing benchmark data, bad options)."
         ),
     )
     add_plan_input_args(parser)
-    parser.add_argument("--k", type=float, default=0.0, help="k-robustness (default 0)")
+    parser.add_argument(
+        "--k", type=non_negative_float, default=0.0, help="k-robustness (default 0)"
+    )
     add_json_flag(parser)
     parser.set_defaults(func=run)
 
 
 def _number(x: float, plan: Plan) -> float | int:
     return int(x) if not plan.continuous and float(x).is_integer() else float(x)
+
+
+def _count(n: int, word: str) -> str:
+    """``"1 error"``, ``"3 errors"``."""
+    return f"{n} {word}{'' if n == 1 else 's'}"
 
 
 def _text(args: argparse.Namespace, fmt: str, plan: Plan, report: ValidationReport) -> str:
@@ -60,17 +73,19 @@ def _text(args: argparse.Namespace, fmt: str, plan: Plan, report: ValidationRepo
         lines.append("valid: yes")
         return "\n".join(lines)
     n = len(report.errors)
-    lines.append(f"valid: no ({n}{' or more' if n >= MAX_ERRORS else ''} errors found)")
+    more = " or more" if n >= MAX_ERRORS else ""
+    lines.append(f"valid: no ({_count(n, 'error')}{more} found)")
     lines += [f"  - {e}" for e in report.errors[:SHOWN_ERRORS]]
-    if len(report.errors) > SHOWN_ERRORS:
+    if n > SHOWN_ERRORS:
         lines.append(f"  ... {n - SHOWN_ERRORS} more (see --json)")
     return "\n".join(lines)
 
 
 def run(args: argparse.Namespace) -> int:
     """Validate the plan; returns the exit code."""
-    plan, instance = load_plan_and_instance(args)
-    fmt = args.format or detect_format(args.plan.read_text(encoding="utf-8"), args.plan)
+    from mapf_gym.plan import validate
+
+    plan, instance, fmt = load_plan_and_instance(args)
     report = validate(plan, instance, k=args.k, max_errors=MAX_ERRORS)
     result = {
         "valid": report.valid,

@@ -142,5 +142,5 @@ def test_run_reports_a_planner_without_plan(tmp_path, capsys):
         "2",
         "--no-replay",
     ]
-    assert main(argv) == 2
+    assert main(argv) == 1  # a failed run, not bad input
     assert "found no plan" in capsys.readouterr().err
