@@ -2,24 +2,59 @@
 
 from __future__ import annotations
 
+import numbers
 from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
 
 from mapf_gym.aliases import Cell
-from mapf_gym.errors import InvalidInstanceError
+from mapf_gym.errors import ConfigError, InvalidInstanceError
 from mapf_gym.maps.grid import GridMap
 
 
+def _whole_numbers(values: object, what: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``values`` as int64 and as float64, and a mask of the entries that are not whole.
+
+    Entries that are not finite whole numbers are 0 in the int64 array.
+
+    Raises:
+        InvalidInstanceError: if ``values`` is not a rectangular array of numbers.
+    """
+    try:
+        arr = np.asarray(values)
+    except (ValueError, TypeError) as exc:
+        raise InvalidInstanceError(
+            f"{what} must be a rectangular array of integers ({exc})"
+        ) from None
+    if arr.dtype.kind in "iu":
+        ints = arr.astype(np.int64)
+        return ints, ints.astype(np.float64), np.zeros(ints.shape, dtype=bool)
+    if arr.size and arr.dtype.kind not in "fO":
+        kind = {"b": "booleans", "U": "text", "S": "bytes"}.get(arr.dtype.kind, str(arr.dtype))
+        raise InvalidInstanceError(f"{what} must be integers, got {kind}")
+    try:
+        num = arr.astype(np.float64)
+    except (ValueError, TypeError):
+        raise InvalidInstanceError(f"{what} must be integers, got non-numbers") from None
+    bad = ~np.isfinite(num) | (num != np.round(num))
+    ints = np.where(bad, 0.0, np.clip(num, -(2.0**62), 2.0**62)).astype(np.int64)
+    return ints, num, bad
+
+
 def _as_cells(cells: object, what: str) -> np.ndarray:
-    arr = np.asarray(cells, dtype=np.int64)
+    arr, num, bad = _whole_numbers(cells, what)
     if arr.size == 0:
         arr = arr.reshape(0, 2)
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise InvalidInstanceError(f"{what} must have shape [robots, 2], got {arr.shape}")
-    arr = arr.copy()
-    arr.setflags(write=False)
+    if bad.any():
+        i = int(np.flatnonzero(bad.any(axis=1))[0])
+        x, y = (f"{v:g}" for v in num[i].tolist())
+        raise InvalidInstanceError(
+            f"robot {i}: {what[:-1]} ({x}, {y}) is not a cell: coordinates must be finite integers"
+        )
+    arr.setflags(write=False)  # astype made a copy: the caller's array stays writable
     return arr
 
 
@@ -50,7 +85,12 @@ class Instance:
         object.__setattr__(self, "starts", starts)
         object.__setattr__(self, "goals", goals)
         if self.start_headings is not None:
-            hd = np.array(self.start_headings, dtype=np.int64).reshape(-1)
+            hd, num, bad = (a.reshape(-1) for a in _whole_numbers(self.start_headings, "headings"))
+            if bad.any():
+                i = int(np.flatnonzero(bad)[0])
+                raise InvalidInstanceError(
+                    f"robot {i}: start heading {num[i]:g} is not an integer in 0..3"
+                )
             if len(hd) != len(starts):
                 raise InvalidInstanceError(f"{len(hd)} start headings for {len(starts)} robots")
             bad = np.nonzero((hd < 0) | (hd > 3))[0]
@@ -127,8 +167,20 @@ def random_instance(
             that each robot's goal is reachable.
 
     Raises:
+        ConfigError: if ``num_robots`` is not an integer >= 0 or ``rng`` is not a
+            :class:`numpy.random.Generator`.
         InvalidInstanceError: if the map has fewer usable cells than robots.
     """
+    if isinstance(num_robots, bool) or not isinstance(num_robots, numbers.Integral):
+        raise ConfigError(f"num_robots must be an integer, got {num_robots!r}")
+    if num_robots < 0:
+        raise ConfigError(f"num_robots must be >= 0, got {num_robots}")
+    if not isinstance(rng, np.random.Generator):
+        raise ConfigError(
+            "rng must be a numpy.random.Generator, e.g. np.random.default_rng(seed); got "
+            f"{type(rng).__name__} {rng!r}"
+        )
+    num_robots = int(num_robots)
     cells = _largest_component(grid) if connected else grid.free_cells()
     if num_robots > len(cells):
         raise InvalidInstanceError(
