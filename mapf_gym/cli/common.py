@@ -49,11 +49,6 @@ FAILURES: tuple[type[MAPFGymError], ...] = (
     ADGCycleError,
     ExecutionError,
 )
-#: One sentence on exit codes for the ``--help`` text of every command.
-EXIT_CODES_HELP = (
-    "Exit code 0 = success, 1 = invalid plan or failed run, 2 = bad input (malformed or "
-    "missing files, missing benchmark data, bad options)."
-)
 
 
 class UsageError(ConfigError):
@@ -243,22 +238,6 @@ class PlanInput(NamedTuple):
     format: str
 
 
-def read_plan_text(path: Path) -> str:
-    """The text of a plan file, read once.
-
-    Raises:
-        PlanFormatError: if the file cannot be read or is not UTF-8 (naming the file).
-    """
-    try:
-        data = Path(path).read_bytes()
-    except OSError as exc:
-        raise PlanFormatError(f"cannot read file: {exc.strerror or exc}", path) from None
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise PlanFormatError(f"not UTF-8 text (byte {exc.start})", path) from None
-
-
 def load_plan_and_instance(args: argparse.Namespace) -> PlanInput:
     """Read ``args.plan`` and resolve the instance it solves (see :func:`add_plan_input_args`).
 
@@ -271,10 +250,11 @@ def load_plan_and_instance(args: argparse.Namespace) -> PlanInput:
     """
     from mapf_gym.maps.benchmarks import resolve_instance
     from mapf_gym.plan.io import detect_format, parse_plan
+    from mapf_gym.textio import read_text
 
     if args.agents is not None and args.agents < 0:
         raise ConfigError(f"--agents must be >= 0, got {args.agents}")
-    text = read_plan_text(args.plan)
+    text = read_text(args.plan, PlanFormatError)
     fmt = args.format or detect_format(text, args.plan)
     plan = parse_plan(text, fmt, args.order, args.model, path=args.plan)
     agents = plan.num_robots if args.agents is None else args.agents
