@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from mapf_gym.errors import ConfigError
 from mapf_gym.sim.trajectory import Trajectory
 
 #: How an execution ended.
@@ -36,6 +37,11 @@ class ExecutionResult:
         stalled_robots: robots that were stuck when the execution stalled or timed out.
         seed: the seed the execution used.
         trajectory: the recorded motion when recording was asked for, else ``None``.
+
+    Raises:
+        ConfigError: on an unknown status, finish times that are negative or infinite
+            (``nan`` marks an unfinished robot), negative counts or times, or a
+            ``trajectory`` that is not a :class:`~mapf_gym.sim.trajectory.Trajectory`.
     """
 
     status: str
@@ -55,10 +61,26 @@ class ExecutionResult:
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
-            raise ValueError(f"status must be one of {STATUSES}, got {self.status!r}")
-        ft = np.asarray(self.finish_times, dtype=np.float64).reshape(-1).copy()
+            raise ConfigError(f"status must be one of {STATUSES}, got {self.status!r}")
+        try:
+            ft = np.array(self.finish_times, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"finish_times must be numbers of seconds: {exc}") from exc
+        bad = np.flatnonzero(~(np.isnan(ft) | ((ft >= 0) & np.isfinite(ft))))
+        if len(bad):
+            raise ConfigError(
+                f"robot {int(bad[0])}: finish time {float(ft[bad[0]])} s must be >= 0 and "
+                "finite (nan: unfinished)"
+            )
         ft.setflags(write=False)
         object.__setattr__(self, "finish_times", ft)
+        for name in ("contacts", "wall_contacts", "steps", "num_actions", "seed"):
+            _check_nonneg(name, getattr(self, name), integer=True)
+        for name in ("sim_time", "wall_time"):
+            _check_nonneg(name, getattr(self, name))
+        _check_nonneg("min_separation", self.min_separation, allow_inf=True)
+        if self.trajectory is not None and not isinstance(self.trajectory, Trajectory):
+            raise ConfigError(f"trajectory must be a Trajectory, got {type(self.trajectory)}")
 
     @property
     def num_robots(self) -> int:
@@ -150,6 +172,17 @@ class ExecutionResult:
             f"({self.real_time_factor:.0f}x real time)",
         ]
         return "\n".join(lines)
+
+
+def _check_nonneg(name: str, value: Any, *, integer: bool = False, allow_inf: bool = False) -> None:
+    """Raise ConfigError unless ``value`` is a number >= 0 (an int, finite unless allowed)."""
+    kinds = (int, np.integer) if integer else (int, float, np.integer, np.floating)
+    ok = isinstance(value, kinds) and not isinstance(value, (bool, np.bool_)) and value >= 0
+    if ok and not integer and not allow_inf:
+        ok = math.isfinite(value)
+    if not ok:
+        what = "an int" if integer else ("a number" if allow_inf else "a finite number")
+        raise ConfigError(f"{name} must be {what} >= 0, got {value!r}")
 
 
 def _plain(value: Any) -> Any:

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from mapf_gym.errors import ExecutionError
+from mapf_gym.errors import ConfigError, ExecutionError
 from mapf_gym.execution.executor import ADGExecutor
 from mapf_gym.execution.result import ExecutionResult
 from mapf_gym.maps.instance import Instance
@@ -44,11 +44,14 @@ def make_executor(
         record_rate: trajectory samples per simulated second, ``None`` not to record.
 
     Raises:
+        ConfigError: if ``seed`` is not an int >= 0.
         ExecutionError: if the plan and the instance do not have the same robots.
     """
     from mapf_gym.adg import build_adg
     from mapf_gym.sim import MotionController, World
 
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigError(f"seed must be an int >= 0, got {seed!r}")
     robot = RobotModel() if robot is None else robot
     if plan.num_robots != instance.num_robots:
         raise ExecutionError(
@@ -58,7 +61,7 @@ def make_executor(
         adg = build_adg(plan, instance, split_moves=split_moves)
     world = World(instance.grid, robot=robot, uncertainty=uncertainty)
     controller = MotionController(robot, instance.num_robots)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(int(seed))
     return ADGExecutor(
         world,
         adg,

@@ -384,3 +384,12 @@ def test_executor_accepts_the_worlds_template_and_rejects_another_model():
     assert ex.uncertainty is world.uncertainty
     with pytest.raises(ConfigError, match="another uncertainty"):
         ADGExecutor(world, adg, MotionController(RobotModel(), 2), RandomDelay(0.3, 3.0), rng)
+
+
+def test_make_executor_rejects_bad_seeds_before_running():
+    from mapf_gym.errors import ConfigError
+
+    plan, inst = _follow_plan()
+    for bad in (-1, 1.5, None, True):
+        with pytest.raises(ConfigError, match="seed must be an int >= 0"):
+            make_executor(plan, inst, uncertainty=RandomDelay(0.1, 1.0), seed=bad)

@@ -57,6 +57,30 @@ def test_to_dict_has_cli_keys_and_features_without_clobbering():
     assert "AET" in _result().summary()
 
 
-def test_bad_status_rejected():
-    with pytest.raises(ValueError):
-        _result(status="done")
+@pytest.mark.parametrize(
+    ("change", "words"),
+    [
+        ({"status": "done"}, "status must be one of"),
+        ({"finish_times": np.array([1.0, -2.0])}, "robot 1: finish time -2.0 s"),
+        ({"finish_times": np.array([math.inf])}, "robot 0: finish time inf s"),
+        ({"finish_times": ["soon"]}, "finish_times must be numbers"),
+        ({"contacts": -1}, "contacts must be an int >= 0"),
+        ({"steps": 2.5}, "steps must be an int"),
+        ({"seed": True}, "seed must be an int"),
+        ({"sim_time": math.nan}, "sim_time must be a finite number"),
+        ({"wall_time": math.inf}, "wall_time must be a finite number"),
+        ({"min_separation": math.nan}, "min_separation must be a number >= 0"),
+        ({"trajectory": "path.npz"}, "trajectory must be a Trajectory"),
+    ],
+)
+def test_bad_fields_raise_config_error(change, words):
+    from mapf_gym.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=words):
+        _result(**change)
+    assert issubclass(ConfigError, ValueError)  # callers catching ValueError still work
+
+
+def test_unfinished_and_never_near_are_accepted():
+    r = _result(status="timeout", finish_times=[math.nan, 1.0], min_separation=math.inf)
+    assert r.num_finished == 1 and r.to_dict()["min_separation"] is None
