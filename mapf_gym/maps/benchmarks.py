@@ -23,11 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
-from mapf_gym.errors import ConfigError, DataNotFoundError
+from mapf_gym.errors import ConfigError, DataNotFoundError, MapFormatError, ScenarioFormatError
 from mapf_gym.maps.generators import generate_map, is_generatable, needs_seed
 from mapf_gym.maps.grid import GridMap
 from mapf_gym.maps.instance import Instance, random_instance
-from mapf_gym.maps.movingai import instance_from_entries, read_map, read_scen
+from mapf_gym.maps.movingai import ScenarioEntry, instance_from_entries, read_map, read_scen
 
 PathLike = str | os.PathLike[str]
 
@@ -170,20 +170,27 @@ def locate_map(
     """Find a map file, or decide to generate it.
 
     Args:
-        name_or_path: a ``.map`` file, or a benchmark name or alias (``"warehouse"``).
+        name_or_path: a ``.map`` file, or a benchmark name or alias (``"warehouse"``). A
+            text with a folder separator or a ``.map`` suffix is a path. A bare word is a
+            benchmark name first; if it is none (not on disk, not generatable) but names an
+            existing file, that file is the map, whatever its suffix (it is read as a
+            MovingAI map, and format errors say so).
         data_dir: the data folder (see :func:`data_dir`).
         allow_generated: allow a generated substitute when the file is missing.
 
     Raises:
         DataNotFoundError: if a given path does not exist, or the map is not on disk and
             cannot (or may not) be generated; the message tells how to get the data.
+        MapFormatError: if the given path is a directory.
     """
     text = os.fspath(name_or_path)
     path = Path(text).expanduser()
-    if _looks_like_path(text) and path.is_file():
-        return MapSource(path.name.removesuffix(".map"), path, False)
-    if _looks_like_path(text) and not (path.parent == Path(".") and text.endswith(".map")):
-        raise DataNotFoundError(f"map file {text!r} does not exist (or is not a file)")
+    if _looks_like_path(text):
+        if path.is_file():
+            return MapSource(path.name.removesuffix(".map"), path, False)
+        _reject_directory(path, MapFormatError, ".map")
+        if not (path.parent == Path(".") and text.endswith(".map")):
+            raise DataNotFoundError(f"map file {text!r} does not exist (or is not a file)")
     name = canonical_name(text)
     root = _root(data_dir)
     found = _find_file(root, f"{name}.map", _MAP_DIRS)
@@ -191,8 +198,48 @@ def locate_map(
         return MapSource(name, found, False)
     if allow_generated and is_generatable(name):
         return MapSource(name, None, True)
+    if path.is_file():  # not a benchmark name but an existing file: the user means that file
+        return MapSource(path.name.removesuffix(".map"), path, False)
+    _reject_directory(path, MapFormatError, ".map")
     why = "cannot be generated" if not is_generatable(name) else "generation is disabled"
     raise DataNotFoundError(f"map {name!r} is not in {root} and {why}; {_HOW_TO_GET}")
+
+
+def _reject_directory(
+    path: Path, error: type[MapFormatError] | type[ScenarioFormatError], suffix: str
+) -> None:
+    """Raise ``error`` naming ``path`` if it is a directory."""
+    if path.is_dir():
+        raise error(f"is a directory, not a {suffix} file", path)
+
+
+def _read_map_file(path: Path) -> GridMap:
+    """:func:`read_map`; a format error in a file not named ``*.map`` says it was read as one."""
+    try:
+        return read_map(path)
+    except MapFormatError as exc:
+        if path.suffix == ".map":
+            raise
+        raise MapFormatError(
+            f"{exc.reason} (the file exists but is not a .map file; it was read as a MovingAI map)",
+            exc.path,
+            exc.line,
+        ) from exc
+
+
+def _read_scen_file(path: Path) -> list[ScenarioEntry]:
+    """:func:`read_scen`, with the same hint as :func:`_read_map_file` for other suffixes."""
+    try:
+        return read_scen(path)
+    except ScenarioFormatError as exc:
+        if path.suffix == ".scen":
+            raise
+        raise ScenarioFormatError(
+            f"{exc.reason} (the file exists but is not a .scen file; it was read as a MovingAI "
+            "scenario)",
+            exc.path,
+            exc.line,
+        ) from exc
 
 
 def load_map(
@@ -220,7 +267,7 @@ def load_map(
     """
     source = locate_map(name_or_path, data_dir, allow_generated=allow_generated)
     if source.path is not None:
-        return read_map(source.path)
+        return _read_map_file(source.path)
     return _generated_map(source.name, _root(data_dir), seed, stacklevel=3)
 
 
@@ -239,7 +286,8 @@ def _parse_scen_short(scen: str) -> tuple[str, int]:
     m = _SCEN_SHORT.fullmatch(scen.strip().lower())
     if m is None:
         raise ConfigError(
-            f"scenario {scen!r} is neither a file nor a short name like 'random-1' or 'even-3'"
+            f"scenario {scen!r} is neither an existing file nor a short name like 'random-1' "
+            "or 'even-3'"
         )
     return m.group(1), int(m.group(2))
 
@@ -248,10 +296,12 @@ def find_scen(map_name: str, scen: PathLike = "random-1", data_dir: PathLike | N
     """Find a scenario file: ``scen`` is a path, or a short name (``random-1``, ``even-3``).
 
     A bare file name (``warehouse-10-20-10-2-1-even-3.scen``) that is not in the current
-    folder is looked up in the data folder.
+    folder is looked up in the data folder. A short name is always a short name; any other
+    existing file is the scenario, whatever its suffix.
 
     Raises:
         DataNotFoundError: if the file does not exist; the message tells how to get it.
+        ScenarioFormatError: if ``scen`` is a directory.
         ConfigError: if ``scen`` is neither a file nor a short name.
     """
     return _find_scen(map_name, os.fspath(scen), _root(data_dir), ())
@@ -263,9 +313,13 @@ def _find_scen(map_name: str, text: str, root: Path, near: tuple[Path, ...]) -> 
     if _looks_like_path(text) and path.is_file():
         return path
     if _looks_like_path(text):
+        _reject_directory(path, ScenarioFormatError, ".scen")
         if not (path.parent == Path(".") and text.endswith(".scen")):
             raise DataNotFoundError(f"scenario file {text!r} does not exist (or is not a file)")
         file_name, subdirs = text, _SCEN_DIRS["random"] + _SCEN_DIRS["even"]
+    elif _SCEN_SHORT.fullmatch(text.strip().lower()) is None and path.exists():
+        _reject_directory(path, ScenarioFormatError, ".scen")
+        return path  # not a short name but an existing file: the user means that file
     else:
         kind, number = _parse_scen_short(text)
         file_name = f"{canonical_name(map_name)}-{kind}-{number}.scen"
@@ -323,7 +377,7 @@ def resolve_instance(
         grid = _generated_map(source.name, _root(data_dir), seed, stacklevel=3)
         near: tuple[Path, ...] = ()
     else:
-        grid = read_map(source.path)
+        grid = _read_map_file(source.path)
         near = (source.path.parent, source.path.parent.parent)
     scen_text = "random-1" if scen is None else os.fspath(scen)
     try:
@@ -337,7 +391,7 @@ def resolve_instance(
                 f"{_root(data_dir)} (a random instance is not a substitute here); {_HOW_TO_GET}"
             ) from exc
         return _random_fallback(grid, scen_text, agents, seed)
-    entries = read_scen(scen_path)
+    entries = _read_scen_file(scen_path)
     k = len(entries) if agents is None else int(agents)
     others = sorted({Path(e.map_file).name.removesuffix(".map") for e in entries[:k]} - {grid.name})
     if others:

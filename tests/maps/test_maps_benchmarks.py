@@ -5,11 +5,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mapf_gym.errors import ConfigError, DataNotFoundError, ScenarioFormatError
+from mapf_gym.errors import (
+    ConfigError,
+    DataNotFoundError,
+    MapFormatError,
+    ScenarioFormatError,
+)
 from mapf_gym.maps import (
     ALIASES,
     BENCHMARK_MAPS,
     GeneratedMapWarning,
+    MapSource,
     canonical_name,
     data_dir,
     find_scen,
@@ -221,3 +227,79 @@ def test_bare_names_are_names_even_if_a_file_exists(movingai, tmp_path, monkeypa
     assert find_scen("maze", "random-1", movingai).parent == movingai / "scens"
     shutil.copy(movingai / "maps" / "empty-32-32.map", tmp_path / "mine.map")
     assert locate_map("mine.map", movingai).path == Path("mine.map")
+
+
+TINY_MAP = "type octile\nheight 2\nwidth 3\nmap\n...\n...\n"
+TINY_SCEN = "version 1\n0\ttiny.map\t3\t2\t0\t0\t2\t1\t3\n0\ttiny.map\t3\t2\t2\t0\t0\t1\t3\n"
+
+
+@pytest.fixture
+def workdir(tmp_path, monkeypatch, no_data):
+    """A working folder with a small map and scenario, and an empty data folder."""
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    (work / "tiny.map").write_text(TINY_MAP)
+    (work / "tiny.scen").write_text(TINY_SCEN)
+    return work
+
+
+@pytest.mark.parametrize("text", ["d.map", "./d.map", "sub/d.map", "adir"])
+def test_a_directory_given_as_map_says_so(workdir, text):
+    (workdir / text).mkdir(parents=True)
+    with pytest.raises(MapFormatError, match="is a directory, not a .map file") as info:
+        locate_map(text)
+    assert info.value.path == text.removeprefix("./")
+    with pytest.raises(MapFormatError, match="is a directory"):
+        resolve_instance(text, "tiny.scen", 2)
+
+
+@pytest.mark.parametrize("text", ["d.scen", "sub/d.scen", "adir"])
+def test_a_directory_given_as_scen_says_so(workdir, text):
+    (workdir / text).mkdir(parents=True)
+    with pytest.raises(ScenarioFormatError, match="is a directory, not a .scen file"):
+        find_scen("tiny", text)
+    with pytest.raises(ScenarioFormatError, match="is a directory"):
+        resolve_instance("tiny.map", text, 2)
+
+
+def test_an_existing_file_with_another_suffix_is_read_as_a_map(workdir):
+    (workdir / "grid.txt").write_text(TINY_MAP)
+    assert locate_map("grid.txt") == MapSource("grid.txt", Path("grid.txt"), False)
+    assert load_map("grid.txt").width == 3
+    with pytest.warns(UserWarning, match="scenario is for map 'tiny', used on map 'grid.txt'"):
+        assert resolve_instance("grid.txt", "tiny.scen", 2).num_robots == 2
+    (workdir / "empty.txt").write_text("hello\n")
+    with pytest.raises(MapFormatError) as info:
+        load_map("empty.txt")
+    assert info.value.path == "empty.txt" and info.value.line == 1
+    assert "exists but is not a .map file; it was read as a MovingAI map" in str(info.value)
+    # a malformed real .map file gets no such hint
+    (workdir / "bad.map").write_text("hello\n")
+    with pytest.raises(MapFormatError) as info:
+        load_map("bad.map")
+    assert "read as" not in str(info.value)
+
+
+def test_an_existing_file_with_another_suffix_is_read_as_a_scen(workdir):
+    (workdir / "pairs.txt").write_text(TINY_SCEN)
+    assert find_scen("tiny", "pairs.txt") == Path("pairs.txt")
+    inst = resolve_instance("tiny.map", "pairs.txt", 2)
+    assert inst.starts.tolist() == [[0, 0], [2, 0]] and inst.name == "pairs.txt:2"
+    (workdir / "e.txt").write_text("version 1\nbad\n")
+    with pytest.raises(ScenarioFormatError) as info:
+        resolve_instance("tiny.map", "e.txt", 1)
+    assert info.value.path == "e.txt" and info.value.line == 2
+    assert "exists but is not a .scen file" in str(info.value)
+    with pytest.raises(ConfigError, match="neither an existing file nor a short name"):
+        find_scen("tiny", "missing.txt")
+
+
+def test_benchmark_names_and_short_names_still_win_over_files(workdir):
+    # bare words that are benchmark / short names stay names (see the test above)
+    (workdir / "random-1").mkdir()
+    (workdir / "empty").mkdir()
+    with pytest.warns(GeneratedMapWarning):
+        assert load_map("empty").name == "empty-32-32"
+    with pytest.raises(DataNotFoundError, match="tiny-random-1.scen is not in"):
+        find_scen("tiny", "random-1")
