@@ -131,6 +131,7 @@ class ADGExecutor:
         self.uncertainty, self.rng = uncertainty, rng
         self.robot = world.robot
         self.stall_time, self.stall_distance = float(stall_time), float(stall_distance)
+        self._stall_steps = self.stall_time / self.robot.control_dt - 1e-6  # control steps
         self.overshoot_tolerance = float(overshoot_tolerance)
         if not self.overshoot_tolerance >= 0:
             raise ConfigError(f"overshoot_tolerance must be >= 0, got {overshoot_tolerance}")
@@ -248,6 +249,7 @@ class ADGExecutor:
         self._idle = 0.0  # control steps without progress, not counting policy holds
         self._idle_held = False  # whether the policy held robots during the idle time
         self._clock_rate = 1.0
+        self._restrained = False  # whether the last step had policy input
         self._held = np.zeros(n, dtype=bool)
         if self._recorder is not None:
             self._recorder.clear()
@@ -325,10 +327,12 @@ class ADGExecutor:
     def _restrain(self, held: np.ndarray | None, scale: np.ndarray | None) -> None:
         """Note whom the policy stops this step and how fast the stall clock runs."""
         if held is None and scale is None:
-            if self._clock_rate != 1.0 or self._held.any():
+            if self._restrained:
+                self._restrained = False
                 self._clock_rate = 1.0
                 self._held = np.zeros(self.num_robots, dtype=bool)
             return
+        self._restrained = True
         stopped = np.zeros(self.num_robots, dtype=bool) if held is None else held.copy()
         if scale is not None:
             stopped |= scale == 0.0
@@ -377,9 +381,11 @@ class ADGExecutor:
             self._idle = 0.0
             self._idle_held = False
         else:
-            self._idle += self._clock_rate
-            self._idle_held |= self._clock_rate < 1.0
-            if self._idle * self.robot.control_dt >= self.stall_time - 1e-9:
+            rate = self._clock_rate
+            self._idle += rate
+            if rate < 1.0:
+                self._idle_held = True
+            if self._idle >= self._stall_steps:
                 self._status = "stalled"
         if self._status is None and w.time >= self.max_time - 1e-9:
             self._status = "timeout"
