@@ -39,7 +39,7 @@ from mapf_gym.execution import kernels as K
 from mapf_gym.execution.latency import LatencyQueue, has_latency
 from mapf_gym.execution.recording import TrajectoryRecorder
 from mapf_gym.execution.segments import MOVE, TURN, check_actions, straight_runs
-from mapf_gym.execution.stall import describe_stall, stall_clock_rate
+from mapf_gym.execution.stall import StallClock, describe_stall
 from mapf_gym.sim.trajectory import Trajectory
 
 
@@ -131,13 +131,14 @@ class ADGExecutor:
         self.uncertainty, self.rng = uncertainty, rng
         self.robot = world.robot
         self.stall_time, self.stall_distance = float(stall_time), float(stall_distance)
-        self._stall_steps = self.stall_time / self.robot.control_dt - 1e-6  # control steps
         self.overshoot_tolerance = float(overshoot_tolerance)
         if not self.overshoot_tolerance >= 0:
             raise ConfigError(f"overshoot_tolerance must be >= 0, got {overshoot_tolerance}")
         self.record_rate = record_rate
         self._hold_mode, self._turn_mode, self._drive_mode = _controller_modes()
         self._setup_adg(adg)
+        stall_steps = self.stall_time / self.robot.control_dt - 1e-6
+        self._clock = StallClock(self.num_robots, stall_steps)  # policy holds do not count
         self._recorder = None
         if record_rate is not None:
             goals = np.floor(self._goal_pos / self.robot.cell_size).astype(np.int64)
@@ -246,11 +247,7 @@ class ADGExecutor:
         self._message = ""
         self._stalled: tuple[int, ...] = ()
         self._anchor = self._start_positions.copy()
-        self._idle = 0.0  # control steps without progress, not counting policy holds
-        self._idle_held = False  # whether the policy held robots during the idle time
-        self._clock_rate = 1.0
-        self._restrained = False  # whether the last step had policy input
-        self._held = np.zeros(n, dtype=bool)
+        self._clock.reset()
         if self._recorder is not None:
             self._recorder.clear()
         self._changed = np.zeros(n, dtype=bool)
@@ -295,7 +292,7 @@ class ADGExecutor:
             if np.isnan(scale).any():
                 raise ConfigError("speed_scale must not contain nan")
             scale = np.clip(scale, 0.0, 1.0)
-        self._restrain(held, scale)
+        self._clock.restrain(self._mode != self._hold_mode, self._finished, held, scale)
         v_cmd, w_cmd = self.controller.command(
             w.positions, w.angles, w.speeds, mode, self._target_pos, self._target_angle
         )
@@ -323,23 +320,6 @@ class ADGExecutor:
         self._record()
         self._check_end(nc > 0 or moved)
         return self._status is not None
-
-    def _restrain(self, held: np.ndarray | None, scale: np.ndarray | None) -> None:
-        """Note whom the policy stops this step and how fast the stall clock runs."""
-        if held is None and scale is None:
-            if self._restrained:
-                self._restrained = False
-                self._clock_rate = 1.0
-                self._held = np.zeros(self.num_robots, dtype=bool)
-            return
-        self._restrained = True
-        stopped = np.zeros(self.num_robots, dtype=bool) if held is None else held.copy()
-        if scale is not None:
-            stopped |= scale == 0.0
-        self._held = stopped
-        self._clock_rate = stall_clock_rate(
-            self._mode != self._hold_mode, self._finished, stopped, scale
-        )
 
     def _per_robot(self, value: Any, dtype: Any, name: str) -> np.ndarray:
         arr = np.asarray(value, dtype=dtype)
@@ -378,15 +358,8 @@ class ADGExecutor:
             return
         if progressed:
             self._anchor = np.array(w.positions, dtype=np.float64)
-            self._idle = 0.0
-            self._idle_held = False
-        else:
-            rate = self._clock_rate
-            self._idle += rate
-            if rate < 1.0:
-                self._idle_held = True
-            if self._idle >= self._stall_steps:
-                self._status = "stalled"
+        if self._clock.tick(progressed):
+            self._status = "stalled"
         if self._status is None and w.time >= self.max_time - 1e-9:
             self._status = "timeout"
         if self._status is not None:
@@ -421,12 +394,12 @@ class ADGExecutor:
     @property
     def policy_held(self) -> np.ndarray:
         """``[N]`` bool: robots the last :meth:`step`'s ``hold`` or zero ``speed_scale`` stopped."""
-        return self._held.copy()
+        return self._clock.held.copy()
 
     @property
     def idle_held(self) -> bool:
         """Whether the policy restrained robots with work since the last progress."""
-        return self._idle_held
+        return self._clock.idle_held
 
     @property
     def steps(self) -> int:

@@ -40,6 +40,65 @@ def stall_clock_rate(
     return float(min(scale[work].min(), 1.0))
 
 
+class StallClock:
+    """Control steps without progress, minus the time the policy explains.
+
+    Args:
+        num_robots: number of robots.
+        stall_steps: control steps without progress after which the execution stalls.
+
+    Attributes:
+        idle: control steps without progress so far, weighted by :func:`stall_clock_rate`.
+        idle_held: whether the policy restrained a busy robot during the idle time.
+        held: ``[N]`` bool, robots the policy stopped in the last step.
+    """
+
+    def __init__(self, num_robots: int, stall_steps: float):
+        self.num_robots, self.stall_steps = int(num_robots), float(stall_steps)
+        self.reset()
+
+    def reset(self) -> None:
+        """No idle time, nobody held."""
+        self.idle = 0.0
+        self.idle_held = False
+        self.held = np.zeros(self.num_robots, dtype=bool)
+        self._rate = 1.0
+        self._restrained = False  # whether the last step had policy input
+
+    def restrain(
+        self,
+        busy: np.ndarray,
+        finished: np.ndarray,
+        held: np.ndarray | None,
+        scale: np.ndarray | None,
+    ) -> None:
+        """Note this step's policy input (``None``, ``None``: none) before it is simulated."""
+        if held is None and scale is None:
+            if self._restrained:
+                self._restrained = False
+                self._rate = 1.0
+                self.held = np.zeros(self.num_robots, dtype=bool)
+            return
+        self._restrained = True
+        stopped = np.zeros(self.num_robots, dtype=bool) if held is None else held.copy()
+        if scale is not None:
+            stopped |= scale == 0.0
+        self.held = stopped
+        self._rate = stall_clock_rate(busy, finished, stopped, scale)
+
+    def tick(self, progressed: bool) -> bool:
+        """Count one control step; True once the idle time reaches the stall time."""
+        if progressed:
+            self.idle = 0.0
+            self.idle_held = False
+            return False
+        rate = self._rate
+        self.idle += rate
+        if rate < 1.0:
+            self.idle_held = True
+        return self.idle >= self.stall_steps
+
+
 def _wait_graph(ex: Any, robots: np.ndarray) -> dict[int, list[tuple[int, int]]]:
     """For each unfinished robot waiting for a release: the (robot, local action) it awaits."""
     return {r: ex.waiting_on(r) for r in robots.tolist() if ex.waiting_on(r)}

@@ -2,7 +2,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from mapf_gym.execution.stall import _find_cycle, describe_stall, stall_clock_rate
+from mapf_gym.execution.stall import StallClock, _find_cycle, describe_stall, stall_clock_rate
 
 
 def test_find_cycle_in_wait_graph():
@@ -67,3 +67,22 @@ def test_stall_clock_rate():
     scale = np.array([0.5, 0.8, 0.0, 0.1])  # only busy, unfinished robots count
     assert stall_clock_rate(busy, finished, none, scale) == 0.5
     assert stall_clock_rate(np.zeros(4, bool), finished, none, scale) == 1.0
+
+
+def test_stall_clock_counts_steps_and_pauses_for_the_policy():
+    clock = StallClock(2, stall_steps=3)
+    busy, finished = np.array([True, False]), np.zeros(2, bool)
+    assert not clock.tick(False) and not clock.tick(False) and clock.tick(False)
+    assert not clock.tick(True) and clock.idle == 0.0
+    clock.restrain(busy, finished, np.array([True, False]), None)
+    for _ in range(10):  # the busy robot 0 is held: the clock stands still
+        assert not clock.tick(False)
+    assert clock.idle == 0.0 and clock.idle_held and clock.held.tolist() == [True, False]
+    clock.restrain(busy, finished, None, np.array([0.5, 0.0]))  # robot 1 not busy
+    assert clock.held.tolist() == [False, True]
+    assert not clock.tick(False) and clock.idle == 0.5
+    clock.restrain(busy, finished, None, None)  # no policy input: full rate, nobody held
+    assert clock.held.tolist() == [False, False]
+    assert not clock.tick(False) and not clock.tick(False) and clock.tick(False)
+    clock.reset()
+    assert clock.idle == 0.0 and not clock.idle_held
