@@ -37,10 +37,10 @@ from mapf_gym.aliases import HEADING_ANGLES
 from mapf_gym.errors import ConfigError, ExecutionError
 from mapf_gym.execution import kernels as K
 from mapf_gym.execution.latency import LatencyQueue, has_latency
+from mapf_gym.execution.observe import ExecutorState
 from mapf_gym.execution.recording import TrajectoryRecorder
 from mapf_gym.execution.segments import MOVE, TURN, check_actions, straight_runs
 from mapf_gym.execution.stall import StallClock, describe_stall
-from mapf_gym.sim.trajectory import Trajectory
 
 
 def _as_generator(seed: Any) -> np.random.Generator:
@@ -59,7 +59,7 @@ def _controller_modes() -> tuple[int, int, int]:
     return int(sim.HOLD), int(sim.TURN), int(sim.DRIVE)
 
 
-class ADGExecutor:
+class ADGExecutor(ExecutorState):
     """Executes an ADG in a world, one control step per :meth:`step`.
 
     Args:
@@ -365,95 +365,3 @@ class ADGExecutor:
         if self._status is not None:
             self._stalled, self._message = describe_stall(self, self._status)
             self._record(force=True)
-
-    # ---- observable state ---------------------------------------------------------------
-
-    @property
-    def time(self) -> float:
-        """Simulated time, seconds."""
-        return float(self.world.time)
-
-    @property
-    def status(self) -> str | None:
-        """``None`` while running, else ``"completed"``, ``"stalled"`` or ``"timeout"``."""
-        return self._status
-
-    @property
-    def message(self) -> str:
-        """How the execution ended (empty while running or when completed)."""
-        return self._message
-
-    @property
-    def stalled_robots(self) -> tuple[int, ...]:
-        """Robots found stuck when the execution stalled or timed out.
-
-        Robots the policy held (:attr:`policy_held`) are named in :attr:`message`, not here.
-        """
-        return self._stalled
-
-    @property
-    def policy_held(self) -> np.ndarray:
-        """``[N]`` bool: robots the last :meth:`step`'s ``hold`` or zero ``speed_scale`` stopped."""
-        return self._clock.held.copy()
-
-    @property
-    def idle_held(self) -> bool:
-        """Whether the policy restrained robots with work since the last progress."""
-        return self._clock.idle_held
-
-    @property
-    def steps(self) -> int:
-        """Control steps simulated since :meth:`reset`."""
-        return self._steps
-
-    @property
-    def num_actions(self) -> np.ndarray:
-        """Number of ADG actions of each robot, ``[N]``."""
-        return np.diff(self._offsets)
-
-    @property
-    def current(self) -> np.ndarray:
-        """Local index of each robot's next action (== its action count once done), ``[N]``."""
-        return self._cur - self._first
-
-    @property
-    def released(self) -> np.ndarray:
-        """One past each robot's last released local action, ``[N]``."""
-        return np.maximum(self._released_end, self._cur) - self._first
-
-    @property
-    def progress(self) -> np.ndarray:
-        """Fraction of its actions each robot has completed, ``[N]`` in [0, 1]."""
-        n = self.num_actions
-        return np.where(n > 0, self.current / np.maximum(n, 1), 1.0)
-
-    @property
-    def finished(self) -> np.ndarray:
-        """Whether each robot has finished, ``[N]`` bool."""
-        return self._finished.copy()
-
-    @property
-    def finish_times(self) -> np.ndarray:
-        """Finish time of each robot, seconds (``nan`` until it finishes), ``[N]``."""
-        return self._finish_times.copy()
-
-    @property
-    def mode(self) -> np.ndarray:
-        """Controller mode of each robot (``mapf_gym.sim.HOLD``/``TURN``/``DRIVE``), ``[N]``."""
-        return self._mode.copy()
-
-    @property
-    def targets(self) -> np.ndarray:
-        """Current drive target of each robot, metres, ``[N, 2]``."""
-        return self._target_pos.copy()
-
-    def waiting_on(self, robot: int) -> list[tuple[int, int]]:
-        """``(robot, local action)`` pairs whose completion ``robot``'s next action awaits."""
-        cur = int(self._cur[robot])
-        if cur < int(self._released_end[robot]):
-            return []
-        return self.tracker.waiting_on(robot)
-
-    def trajectory(self) -> Trajectory | None:
-        """The recorded motion (``None`` when not recording)."""
-        return None if self._recorder is None else self._recorder.trajectory()
