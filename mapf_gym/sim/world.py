@@ -152,8 +152,12 @@ class World:
     def uncertainty(self, model: Uncertainty | None) -> None:
         if model is not None and not isinstance(model, Uncertainty):
             raise ConfigError(f"uncertainty must be an Uncertainty, got {model!r}")
+        try:
+            own = None if model is None else copy.deepcopy(model)
+        except (TypeError, copy.Error) as exc:  # e.g. a custom model holding a file handle
+            raise ConfigError(f"uncertainty model {model!r} cannot be deep-copied: {exc}") from exc
         self._template = model
-        self._uncertainty = None if model is None else copy.deepcopy(model)
+        self._uncertainty = own
 
     def owns_model(self, model: Uncertainty | None) -> bool:
         """Whether ``model`` is this World's uncertainty model or the template it copies."""

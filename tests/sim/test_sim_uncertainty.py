@@ -222,3 +222,14 @@ def test_worlds_built_from_one_model_are_independent():
     assert w1.uncertainty is None
     with pytest.raises(ConfigError, match="Uncertainty"):
         w1.uncertainty = "delay"
+
+
+def test_a_model_that_cannot_be_copied_is_named():
+    import threading
+
+    class Locked(Uncertainty):
+        def __init__(self):
+            self.lock = threading.Lock()
+
+    with pytest.raises(ConfigError, match="cannot be deep-copied"):
+        World(GridMap(np.ones((2, 2), dtype=bool)), uncertainty=Locked())
