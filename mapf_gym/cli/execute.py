@@ -219,11 +219,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def _execute(args: argparse.Namespace) -> int:
     from mapf_gym.plan.validate import check_plan
+    from mapf_gym.robot import RobotModel
 
     uncertainty = prepare_execution(args)
     plan, instance, _ = load_plan_and_instance(args)
     if not args.no_validate:
-        check_plan(plan, instance)
+        check_plan(plan, instance, robot=RobotModel())  # the robot execute_and_report uses
     extra = {"map": str(args.map), "plan": str(args.plan), "robots": plan.num_robots}
     title = f"mapf-gym execute: {args.plan.name}"
     return execute_and_report(plan, instance, args, title, extra, uncertainty=uncertainty)

@@ -84,9 +84,11 @@ def _text(args: argparse.Namespace, fmt: str, plan: Plan, report: ValidationRepo
 def run(args: argparse.Namespace) -> int:
     """Validate the plan; returns the exit code."""
     from mapf_gym.plan import validate
+    from mapf_gym.robot import RobotModel
 
     plan, instance, fmt = load_plan_and_instance(args)
-    report = validate(plan, instance, k=args.k, max_errors=MAX_ERRORS)
+    # kinodynamic plans are also checked for dynamic feasibility with the default robot
+    report = validate(plan, instance, k=args.k, max_errors=MAX_ERRORS, robot=RobotModel())
     result = {
         "valid": report.valid,
         "soc": _number(report.soc, plan),
