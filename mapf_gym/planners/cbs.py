@@ -33,6 +33,7 @@ from mapf_gym.planners.base import Planner, PlanResult, Timer
 from mapf_gym.planners.cbs_core import CBSSearch, LowLevel, Node
 from mapf_gym.planners.constraints import GridPath
 from mapf_gym.planners.models import GridModel, MAPFModel
+from mapf_gym.planners.pp import reachability_result
 from mapf_gym.planners.registry import register
 from mapf_gym.planners.search import FOUND, INFEASIBLE, GridSolver
 
@@ -109,10 +110,9 @@ class CBS(Planner):
             raise ConfigError(f"cbs supports the standard and rotation models, not {model.name!r}")
         solver = model.solver(instance)
         n = instance.num_robots
-        for i in range(n):
-            if solver.shortest_cost(i) == float("inf"):
-                stats = {**solver.stats(), "unreachable_robot": i}
-                return self.result("infeasible", timer, model, seed, stats=stats)
+        early = reachability_result(self, solver, instance, model, timer, seed)
+        if early is not None:
+            return early
         low = LowLevel(solver, model.k, use_cat=self.cat)
         pairs = _PairWeights(solver, model.k, self.pair_node_limit, timer.deadline)
         search = CBSSearch(

@@ -47,7 +47,7 @@ from mapf_gym.planners.lns_neighbourhoods import (
     random_neighbourhood,
 )
 from mapf_gym.planners.models import GridModel, MAPFModel
-from mapf_gym.planners.pp import unreachable_robot
+from mapf_gym.planners.pp import reachability_result
 from mapf_gym.planners.registry import register
 from mapf_gym.planners.search import FOUND, INFEASIBLE, GridSolver
 
@@ -118,10 +118,9 @@ class LNS(Planner):
         solver = model.solver(instance)
         n = instance.num_robots
         rng = np.random.default_rng(seed)
-        bad = unreachable_robot(solver, n)
-        if bad is not None:
-            stats = {**solver.stats(), "unreachable_robot": bad}
-            return self.result("infeasible", timer, model, seed, stats=stats)
+        early = reachability_result(self, solver, instance, model, timer, seed)
+        if early is not None:
+            return early
         state = _State(self, instance, model, solver, timer, seed)
         paths, tries = self._initial(solver, n, timer, rng)
         state.counts["initial_tries"] = tries

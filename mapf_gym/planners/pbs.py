@@ -31,7 +31,7 @@ from mapf_gym.maps.instance import Instance
 from mapf_gym.planners.base import Planner, PlanResult, Timer
 from mapf_gym.planners.constraints import ReservationSet
 from mapf_gym.planners.models import MAPFModel
-from mapf_gym.planners.pp import unreachable_robot
+from mapf_gym.planners.pp import reachability_result
 from mapf_gym.planners.registry import register
 from mapf_gym.planners.search import FOUND, TIMEOUT, SingleAgentSolver
 
@@ -182,12 +182,9 @@ class PriorityBasedSearch(Planner):
         """Search for a conflict-free plan until the time limit."""
         solver = model.solver(instance)
         n = instance.num_robots
-        bad = unreachable_robot(solver, n, timer)
-        if bad == -1:
-            return self.result("timeout", timer, model, seed, stats=solver.stats())
-        if bad is not None:
-            stats = {**solver.stats(), "unreachable_robot": bad}
-            return self.result("infeasible", timer, model, seed, stats=stats)
+        early = reachability_result(self, solver, instance, model, timer, seed)
+        if early is not None:
+            return early
         search = _Search(instance, model, solver, timer, self.cat)
         counters = {"high_level_nodes": 0, "generated_nodes": 1, "max_depth": 0}
 

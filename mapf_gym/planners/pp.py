@@ -65,6 +65,28 @@ def unreachable_robot(
     return None
 
 
+def reachability_result(
+    planner: Planner,
+    solver: SingleAgentSolver,
+    instance: Instance,
+    model: MAPFModel,
+    timer: Timer,
+    seed: int,
+) -> PlanResult | None:
+    """The early result of a planner when some goal can never be reached, else ``None``.
+
+    Status ``infeasible`` (the robot in ``stats["unreachable_robot"]``), or ``timeout`` when
+    the time limit expired before every robot was checked.
+    """
+    bad = unreachable_robot(solver, instance.num_robots, timer)
+    if bad == -1:
+        return planner.result("timeout", timer, model, seed, stats=solver.stats())
+    if bad is not None:
+        stats = {**solver.stats(), "unreachable_robot": bad}
+        return planner.result("infeasible", timer, model, seed, stats=stats)
+    return None
+
+
 def plan_in_order(
     solver: SingleAgentSolver,
     order: Sequence[int],
@@ -125,12 +147,9 @@ class PrioritizedPlanning(Planner):
         """Plan every robot in one priority order."""
         solver = model.solver(instance)
         n = instance.num_robots
-        bad = unreachable_robot(solver, n, timer)
-        if bad == -1:
-            return self.result("timeout", timer, model, seed, stats=solver.stats())
-        if bad is not None:
-            stats = {**solver.stats(), "unreachable_robot": bad}
-            return self.result("infeasible", timer, model, seed, stats=stats)
+        early = reachability_result(self, solver, instance, model, timer, seed)
+        if early is not None:
+            return early
         order = priority_order(solver, n, self.order, np.random.default_rng(seed))
         paths, status, robot = plan_in_order(solver, order, n, timer.deadline)
         stats = solver.stats()
@@ -166,12 +185,9 @@ class PrioritizedPlanningRestarts(Planner):
         """Yield each improving plan; return the best one (or the failure) at the end."""
         solver = model.solver(instance)
         n = instance.num_robots
-        bad = unreachable_robot(solver, n, timer)
-        if bad == -1:
-            return self.result("timeout", timer, model, seed, stats=solver.stats())
-        if bad is not None:
-            stats = {**solver.stats(), "unreachable_robot": bad}
-            return self.result("infeasible", timer, model, seed, stats=stats)
+        early = reachability_result(self, solver, instance, model, timer, seed)
+        if early is not None:
+            return early
         rng = np.random.default_rng(seed)
         lower = float(sum(solver.shortest_cost(i) for i in range(n)))
         best: list[Any] | None = None
