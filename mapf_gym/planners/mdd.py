@@ -317,6 +317,24 @@ def dependent(mdd_a: MDD, mdd_b: MDD, succ: np.ndarray, cell_of: np.ndarray) -> 
 
 
 @nb.njit(cache=True)
+def _mdd_children(state, t, cost, succ, mark, kids):  # pragma: no cover - compiled
+    """Write the children of ``state`` at MDD level ``t`` into ``kids``; return their count.
+
+    Past the robot's ``cost`` it waits at its goal, so its only child is itself.
+    """
+    if t > cost:
+        kids[0] = state
+        return 1
+    n = 0
+    for j in range(succ.shape[1]):
+        x = succ[state, j]
+        if x >= 0 and mark[x] == t:
+            kids[n] = x
+            n += 1
+    return n
+
+
+@nb.njit(cache=True)
 def _dependent_kernel(fa, oa, fb, ob, succ, cell_of):
     n_states = succ.shape[0]
     ca = len(oa) - 2
@@ -343,26 +361,8 @@ def _dependent_kernel(fa, oa, fb, ob, succ, cell_of):
         for p in range(len(pa)):
             sa = pa[p]
             sb = pb[p]
-            na = 0
-            if t > ca:
-                kids_a[0] = sa
-                na = 1
-            else:
-                for j in range(succ.shape[1]):
-                    x = succ[sa, j]
-                    if x >= 0 and mark_a[x] == t:
-                        kids_a[na] = x
-                        na += 1
-            nbk = 0
-            if t > cb:
-                kids_b[0] = sb
-                nbk = 1
-            else:
-                for j in range(succ.shape[1]):
-                    x = succ[sb, j]
-                    if x >= 0 and mark_b[x] == t:
-                        kids_b[nbk] = x
-                        nbk += 1
+            na = _mdd_children(sa, t, ca, succ, mark_a, kids_a)
+            nbk = _mdd_children(sb, t, cb, succ, mark_b, kids_b)
             for i in range(na):
                 a2 = kids_a[i]
                 for j in range(nbk):
