@@ -3,8 +3,8 @@
 For each planner, model and map, runs k = step, 2 step, ... agents until the planner fails to
 solve within the time limit (or ``--max-agents``), printing one line per run and a summary with
 the largest k solved next to the reference figures of public C++ implementations (60 s limit,
-standard model; see notes/PLANNER_CONTRACT.md). Anytime planners (``lns``, ``pp-restarts``)
-report the time of their first plan and the sum of costs at the time limit.
+standard model; listed in ``REFERENCE`` below and in the README). Anytime planners (``lns``,
+``pp-restarts``) report the time of their first plan and the sum of costs at the time limit.
 
 Examples::
 
