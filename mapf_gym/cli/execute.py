@@ -30,9 +30,13 @@ from mapf_gym.cli.common import (
     non_negative_int,
     positive_float,
 )
+from mapf_gym.robot import RobotModel
 
 if TYPE_CHECKING:
     from mapf_gym.execution.result import ExecutionResult
+
+#: The robot the CLI validates plans against and simulates (defaults of RobotModel).
+ROBOT = RobotModel()
 
 
 def add_execution_args(parser: argparse.ArgumentParser) -> None:
@@ -179,13 +183,12 @@ def execute_and_report(
     ``uncertainty`` is the model :func:`prepare_execution` returned (``None`` for none).
     """
     from mapf_gym.execution import execute
-    from mapf_gym.robot import RobotModel
 
     record = args.gif is not None or args.html is not None
     result = execute(
         plan,
         instance,
-        RobotModel(),
+        ROBOT,
         uncertainty,
         args.seed,
         record=record,
@@ -219,12 +222,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def _execute(args: argparse.Namespace) -> int:
     from mapf_gym.plan.validate import check_plan
-    from mapf_gym.robot import RobotModel
 
     uncertainty = prepare_execution(args)
     plan, instance, _ = load_plan_and_instance(args)
     if not args.no_validate:
-        check_plan(plan, instance, robot=RobotModel())  # the robot execute_and_report uses
+        check_plan(plan, instance, robot=ROBOT)
     extra = {"map": str(args.map), "plan": str(args.plan), "robots": plan.num_robots}
     title = f"mapf-gym execute: {args.plan.name}"
     return execute_and_report(plan, instance, args, title, extra, uncertainty=uncertainty)

@@ -13,7 +13,6 @@ the planner found no plan (or timed out) or the run stalled or timed out, 2 for 
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
 from mapf_gym.cli.common import add_json_flag, positive_float, positive_int
@@ -82,9 +81,7 @@ def _run(args: argparse.Namespace) -> int:
     instance = resolve_instance(
         args.map, args.scen, agents=args.agents, data_dir=args.data_dir, seed=args.seed
     )
-    started = time.perf_counter()
     result = planner.solve(instance, model=args.model, time_limit=args.time_limit, seed=args.seed)
-    plan_time = time.perf_counter() - started
     plan = result.plan
     if plan is None or result.status != "solved":
         what = f"planner {args.planner!r} ({args.model} model) found no plan for {instance.name}"
@@ -99,7 +96,7 @@ def _run(args: argparse.Namespace) -> int:
         "model": args.model,
         "plan_soc": plan.soc,
         "plan_makespan": plan.makespan,
-        "plan_time": plan_time,
+        "plan_time": result.runtime,
     }
     title = f"mapf-gym run: {extra['map']}, {instance.num_robots} robots, {args.planner}"
     return execute_and_report(plan, instance, args, title, extra, uncertainty=uncertainty)
