@@ -30,6 +30,7 @@ class GridMap:
     name: str = ""
     cell_size: float = 1.0
     _neighbours: list[list[int]] | None = field(default=None, repr=False, compare=False)
+    _neighbour_array: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         arr = np.array(self.free, dtype=bool, copy=True)
@@ -77,15 +78,39 @@ class GridMap:
                 out.append((x + dx, y + dy))
         return out
 
+    def neighbour_array(self) -> np.ndarray:
+        """Flat neighbour table, read-only int32 ``[cells, 4]`` (cached).
+
+        Per flat cell index, the flat index of its passable neighbour in each heading
+        (N, E, S, W), or -1. Blocked cells have no neighbours, and no free cell lists a
+        blocked one.
+
+        >>> GridMap.from_ascii(".." + chr(10) + ".@").neighbour_array().tolist()
+        [[-1, 1, 2, -1], [-1, -1, -1, 0], [0, -1, -1, -1], [-1, -1, -1, -1]]
+        """
+        if self._neighbour_array is None:
+            w, h, free = self.width, self.height, self.free
+            out = np.full((h, w, 4), -1, dtype=np.int32)
+            idx = np.arange(w * h, dtype=np.int32).reshape(h, w)
+            out[1:, :, 0] = np.where(free[:-1, :], idx[:-1, :], -1)  # north: y - 1
+            out[:, :-1, 1] = np.where(free[:, 1:], idx[:, 1:], -1)  # east: x + 1
+            out[:-1, :, 2] = np.where(free[1:, :], idx[1:, :], -1)  # south: y + 1
+            out[:, 1:, 3] = np.where(free[:, :-1], idx[:, :-1], -1)  # west: x - 1
+            out[~free] = -1
+            table = out.reshape(w * h, 4)
+            table.setflags(write=False)
+            object.__setattr__(self, "_neighbour_array", table)
+        assert self._neighbour_array is not None
+        return self._neighbour_array
+
     def neighbour_table(self) -> list[list[int]]:
-        """Per flat cell index, the flat indices of its passable 4-neighbours (cached)."""
+        """Per flat cell index, the flat indices of its passable 4-neighbours (cached).
+
+        In heading order (N, E, S, W), as Python lists: the rows of :meth:`neighbour_array`.
+        """
         if self._neighbours is None:
-            w = self.width
-            table: list[list[int]] = [[] for _ in range(self.width * self.height)]
-            ys, xs = np.nonzero(self.free)
-            for x, y in zip(xs.tolist(), ys.tolist()):
-                table[y * w + x] = [ny * w + nx for nx, ny in self.neighbours(x, y)]
-            object.__setattr__(self, "_neighbours", table)
+            rows = self.neighbour_array().tolist()
+            object.__setattr__(self, "_neighbours", [[v for v in r if v >= 0] for r in rows])
         assert self._neighbours is not None
         return self._neighbours
 

@@ -21,30 +21,6 @@ from mapf_gym.maps.grid import GridMap
 UNREACHABLE = np.int32(2**30)
 
 
-def neighbour_array(grid: GridMap) -> np.ndarray:
-    """Flat neighbour table: int32 ``[cells, 4]``, neighbour per heading (N, E, S, W) or -1.
-
-    Blocked cells have no neighbours, and no free cell lists a blocked one.
-
-    >>> g = GridMap.from_ascii('''
-    ... ..
-    ... .@''')
-    >>> neighbour_array(g).tolist()
-    [[-1, 1, 2, -1], [-1, -1, -1, 0], [0, -1, -1, -1], [-1, -1, -1, -1]]
-    """
-    w, h = grid.width, grid.height
-    free = np.asarray(grid.free)
-    out = np.full((h, w, 4), -1, dtype=np.int32)
-    idx = np.arange(w * h, dtype=np.int32).reshape(h, w)
-    # north: y - 1
-    out[1:, :, 0] = np.where(free[:-1, :], idx[:-1, :], -1)
-    out[:, :-1, 1] = np.where(free[:, 1:], idx[:, 1:], -1)
-    out[:-1, :, 2] = np.where(free[1:, :], idx[1:, :], -1)
-    out[:, 1:, 3] = np.where(free[:, :-1], idx[:, :-1], -1)
-    out[~free] = -1
-    return out.reshape(w * h, 4)
-
-
 @nb.njit(cache=True)
 def _bfs_cells(nbr: np.ndarray, goal: int) -> np.ndarray:
     n = nbr.shape[0]
@@ -134,7 +110,7 @@ class DistanceCache:
             raise ValueError(f"headings must be 1 or 4, got {headings}")
         self.grid = grid
         self.headings = headings
-        self.nbr = neighbour_array(grid)
+        self.nbr = grid.neighbour_array()
         self._tables: dict[int, np.ndarray] = {}
 
     def get(self, goal: int) -> np.ndarray:

@@ -37,7 +37,7 @@ from mapf_gym.maps.instance import Instance
 from mapf_gym.plan.types import Plan, RobotPath
 from mapf_gym.planners.base import Planner, PlanResult, Timer
 from mapf_gym.planners.constraints import GridPath
-from mapf_gym.planners.heuristics import DistanceCache, neighbour_array
+from mapf_gym.planners.heuristics import DistanceCache
 from mapf_gym.planners.lns_neighbourhoods import (
     HEURISTICS,
     AdaptiveWeights,
@@ -198,7 +198,7 @@ class _State:
         self.shortest = np.array([solver.shortest_cost(i) for i in range(self.n)], np.int64)
         self.lower = int(self.shortest.sum())
         self.arrivals = np.zeros(self.n, np.int64)
-        self.nbr = neighbour_array(grid)
+        self.nbr = grid.neighbour_array()
         self.degree = (self.nbr >= 0).sum(axis=1)
         self.table = solver.new_table()
         self.paths: list[GridPath] = []

@@ -193,7 +193,7 @@ def agent_neighbourhood(
         delays: per robot, path cost minus shortest distance (timesteps).
         dists: per robot, distance (timesteps) from every cell to its goal, ``[num_cells]``.
         nbr: int ``[cells, 4]`` neighbour per heading or ``-1``
-            (:func:`~mapf_gym.planners.heuristics.neighbour_array`).
+            (:meth:`~mapf_gym.maps.GridMap.neighbour_array`).
         table: the :class:`PathTable` of ``paths``.
         size: wanted neighbourhood size.
         rng: randomness.

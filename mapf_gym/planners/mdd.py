@@ -391,7 +391,7 @@ def state_graph(nbr: np.ndarray, rotation: bool = False) -> tuple[np.ndarray, np
 
     Args:
         nbr: int ``[cells, 4]`` neighbour per heading (N, E, S, W) or ``-1``
-            (:func:`mapf_gym.planners.heuristics.neighbour_array`).
+            (:meth:`mapf_gym.maps.GridMap.neighbour_array`).
         rotation: False: a state is a flat cell, successors are the 4-neighbours and the wait.
             True: a state is ``cell * 4 + heading``, successors are the forward move, the turns
             left and right, and the wait.

@@ -3,7 +3,7 @@ import pytest
 
 from mapf_gym.errors import ConfigError
 from mapf_gym.maps.grid import GridMap
-from mapf_gym.planners.heuristics import DistanceCache, neighbour_array
+from mapf_gym.planners.heuristics import DistanceCache
 from mapf_gym.planners.lns_neighbourhoods import (
     AdaptiveWeights,
     PathTable,
@@ -36,7 +36,7 @@ def test_random_neighbourhood():
 def _corridor_setup():
     # robot 0 detours around robot 1 parked in the middle of a 2-row corridor
     grid = GridMap.from_ascii("......\n......")
-    nbr = neighbour_array(grid)
+    nbr = grid.neighbour_array()
     cache = DistanceCache(grid)
     paths = [np.array([0, 1, 7, 8, 9, 3, 4, 5]), np.array([2])]
     goals = [5, 2]
