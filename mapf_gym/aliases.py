@@ -48,6 +48,19 @@ def heading_of_step(dx: int, dy: int) -> Heading:
     raise ValueError(f"({dx}, {dy}) is not a unit 4-neighbour step")
 
 
+def step_headings(dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
+    """Headings of unit 4-neighbour steps ``(dx[i], dy[i])``, vectorised (int array).
+
+    Anything that is not a step north, east or south maps to west (3), including staying
+    in place: mask such entries with the step length.
+
+    >>> step_headings(np.array([0, 1, 0, -1]), np.array([-1, 0, 1, 0])).tolist()
+    [0, 1, 2, 3]
+    """
+    dx, dy = np.asarray(dx), np.asarray(dy)
+    return np.select([dy < 0, dx > 0, dy > 0], [NORTH, EAST, SOUTH], WEST)
+
+
 def parse_heading(value: int | str) -> Heading:
     """Parse a heading given as ``0..3`` or as a name (``north``, ``e``, ...)."""
     if isinstance(value, (int, np.integer)):

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mapf_gym.aliases import step_headings
 from mapf_gym.errors import InvalidPlanError
 from mapf_gym.maps.instance import Instance
 from mapf_gym.plan.types import Plan
@@ -203,7 +204,7 @@ def plan_actions(plan: Plan, instance: Instance, split_moves: bool = True) -> Ac
     n = plan.num_robots
     steps, dx, dy, heads = w.steps, w.dx, w.dy, w.heads
     is_move = (np.abs(dx) + np.abs(dy)) == 1
-    move_dir = np.select([dy < 0, dx > 0, dy > 0], [0, 1, 2], 3)
+    move_dir = step_headings(dx, dy)
     # heading after each waypoint: the move's direction, else the plan's heading, else carried
     head_w = heads.copy()
     head_w[steps + 1] = np.where(is_move, move_dir, heads[steps + 1])

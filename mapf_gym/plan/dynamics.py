@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from mapf_gym.aliases import step_headings
 from mapf_gym.maps.instance import Instance
 from mapf_gym.plan.types import RobotPath
 from mapf_gym.robot import RobotModel
@@ -44,7 +45,7 @@ def move_headings(cells: np.ndarray) -> np.ndarray:
     Steps that stay in place get heading 3 too; mask them with the step length.
     """
     d = np.diff(cells, axis=0)
-    return np.select([d[:, 1] < 0, d[:, 0] > 0, d[:, 1] > 0], [0, 1, 2], 3)
+    return step_headings(d[:, 0], d[:, 1])
 
 
 def check_dynamics(
