@@ -68,6 +68,7 @@ def train(steps: int, mode: str, chunks: int, seeds: list[int], seed: int = 0) -
     """PPO for ``steps`` steps in ``chunks``; the model and the curve (steps, eval return)."""
     import torch
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.utils import set_random_seed
 
     torch.set_num_threads(1)
@@ -78,6 +79,7 @@ def train(steps: int, mode: str, chunks: int, seeds: list[int], seed: int = 0) -
         "MlpPolicy", venv, n_steps=64, batch_size=128, learning_rate=3e-3, gamma=0.99,
         verbose=0, device="cpu",
     )  # fmt: skip
+    model.set_logger(Logger(None, []))  # verbose=0 alone still makes an empty SB3-* temp dir
     env = MAPFExecParallelEnv(**kwargs)
     curve = [(0, evaluate(env, ppo_policy(model), seeds)["return"])]
     for k in range(chunks):
