@@ -12,7 +12,8 @@ State arrays (``[N]`` per robot unless noted), shared with the executor:
     action each robot knows to be released (the releases themselves, or what it fetched).
 
 Profile options (``params``): ``P_CONFIRM`` confirms the last move of a drive segment only at
-rest on its end; ``P_MERGE`` executes consecutive known turns as one turn.
+rest on its end, and a robot that knows of nothing after it then holds there; ``P_MERGE``
+executes consecutive known turns as one turn.
 """
 
 from __future__ import annotations
@@ -93,7 +94,9 @@ def replan_robot(  # pragma: no cover - compiled
             tpos[i, 1] = goal_pos[i, 1]
         return
     if c >= rel:  # waiting for a release: keep settling onto the last drive target, or hold
-        if mode[i] != drive:
+        # (with P_CONFIRM the last move was confirmed at rest on its target: stop there, as
+        # SMART's robot does with nothing queued, instead of settling on by the speed loop)
+        if mode[i] != drive or params[P_CONFIRM] != 0.0:
             mode[i] = hold
         return
     if kind[c] == MOVE:  # one drive segment up to the run's end or the end of the release

@@ -11,7 +11,8 @@ A :class:`Profile` is a set of options of :class:`~mapf_gym.execution.ADGExecuto
   server on ARGoS3): a robot fetches released actions only every 10 control steps (1 s at
   10 Hz) and knows nothing beyond what it fetched, so it brakes towards the end of what it
   has; the last move of a drive is confirmed only at rest (within 0.02 m and below a tenth
-  of the top speed: 0.05 m/s for the stated robot, 0.2 m/s for SMART's); consecutive turns
+  of the top speed: 0.05 m/s for the stated robot, 0.2 m/s for SMART's), and a robot that
+  knows of nothing after it stops there until it fetches more; consecutive turns
   are one turn (SMART turns by 180 degrees at once); turns follow SMART's PD heading loop
   (:data:`~mapf_gym.sim.control_law.TESTBED_LAW`), which ends within 0.1 degree and turns
   at ``0.144 / 0.14`` times the rate limit (SMART converts the limit to wheel speeds with
@@ -46,7 +47,8 @@ class Profile:
             what it fetched (SMART: 10).
         confirm_at_rest: the last move a robot has fetched for a drive is confirmed only
             once the robot rests on its end (``confirm_tolerance``, ``confirm_speed_ratio``)
-            instead of when it passes it.
+            instead of when it passes it; a robot that then knows of no next action holds
+            there (SMART's robot, with nothing queued, stops its wheels).
         confirm_tolerance: metres from a target within which a robot is on it (``None``:
             the robot's ``position_tolerance``).
         confirm_speed_ratio: a robot is at rest below this fraction of its ``max_speed``,

@@ -1,7 +1,9 @@
-"""Execution profiles on one robot: SMART's measured timings (testbed) and today's (ideal).
+"""Execution profiles against SMART's measured timings (testbed) and today's (ideal).
 
 SMART's figures (issue 13): one robot on an empty map, seconds, with the stated robot and
-(second column) SMART's shipped one. Robots start facing north, as SMART's do.
+(second column) SMART's shipped one; and two robots whose releases wait on each other
+(measured on a SMART build: ``benchmarks/vs_smart.py``'s ARGoS set-up, per-robot finish
+times). Robots start facing north, as SMART's do.
 """
 
 import numpy as np
@@ -34,6 +36,25 @@ CASES = {  # name: (path, SMART stated, SMART testbed, ideal stated, ideal testb
 }
 ROBOTS = {"stated": RobotModel.stated(), "testbed": RobotModel.testbed()}
 
+TWO_ROBOTS = {  # name: (cell paths, SMART finish times stated, SMART finish times testbed)
+    # robot 1 drives to the edge midpoint, stops there and waits for robot 0 to turn and leave
+    "wait at an edge midpoint": (
+        [[(3, 2), (4, 2)], [(3, 3), (3, 3), (3, 2), (3, 1)]],
+        (7.2, 10.3),
+        (4.7, 7.1),
+    ),
+    "follow one cell behind": (
+        [[(3, 4), (3, 3), (3, 2), (3, 1)], [(3, 5), (3, 4), (3, 3), (3, 2)]],
+        (7.4, 8.3),
+        (4.8, 6.2),
+    ),
+    "turn into a cell just left": (
+        [[(3, 2), (4, 2), (5, 2)], [(2, 3), (2, 2), (3, 2), (3, 1)]],
+        (9.3, 17.4),
+        (5.9, 11.3),
+    ),
+}
+
 
 def _aet(path, robot, profile):
     inst = Instance(OPEN, [path[0]], [path[-1]])
@@ -56,6 +77,34 @@ def test_ideal_profile_keeps_todays_timings(case, robot):
     path, _, _, ideal_stated, ideal_testbed = CASES[case]
     ideal = ideal_stated if robot == "stated" else ideal_testbed
     assert _aet(path, ROBOTS[robot], "ideal") == pytest.approx(ideal, abs=0.051)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+@pytest.mark.parametrize("case", TWO_ROBOTS)
+def test_testbed_profile_matches_smart_on_two_robots(case, robot):
+    paths, smart_stated, smart_testbed = TWO_ROBOTS[case]
+    inst = Instance(OPEN, [p[0] for p in paths], [p[-1] for p in paths])
+    res = execute(Plan.from_cell_paths(paths), inst, ROBOTS[robot], profile="testbed")
+    smart = smart_stated if robot == "stated" else smart_testbed
+    assert res.status == "completed"
+    assert res.finish_times == pytest.approx(smart, abs=0.2)
+
+
+def test_a_robot_with_nothing_more_fetched_stops_where_its_move_was_confirmed():
+    # SMART's robot has nothing queued once its last fetched move is confirmed at rest: its
+    # wheels stop, and it neither creeps on nor turns until it fetches more
+    paths = TWO_ROBOTS["wait at an edge midpoint"][0]
+    inst = Instance(OPEN, [p[0] for p in paths], [p[-1] for p in paths])
+    ex = make_executor(Plan.from_cell_paths(paths), inst, RobotModel.testbed(), profile="testbed")
+    _step_until(ex, lambda: ex.current[1] == 1)  # its first half-move, confirmed at rest
+    assert ex.known[1] == 1  # and it knows of nothing after it yet
+    ex.step()  # the motors stop it
+    pos, angle, waited = ex.world.positions[1].copy(), ex.world.angles[1], 0
+    while ex.known[1] == 1:
+        ex.step()
+        waited += 1
+        assert np.array_equal(ex.world.positions[1], pos) and ex.world.angles[1] == angle
+    assert waited >= 10
 
 
 def test_ideal_is_the_default_bit_for_bit():
