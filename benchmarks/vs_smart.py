@@ -51,6 +51,8 @@ from mapf_gym.robot import RobotModel
 SERVER = Path("build/server/ADG_server")
 CONTROLLER = Path("build/client/controllers/footbot_diffusion/libfootbot_diffusion.so")
 PLAN_NAME = re.compile(r"(.+)-random-(\d+)-(\d+)\.paths\.txt$")
+#: The key of the AET in SMART's server summary (:func:`parse_server_output`).
+AET_KEY = "simulated average sum of cost seconds"
 
 
 def shared_dir(arg: str | None) -> Path:
@@ -140,6 +142,37 @@ def _stop(proc: subprocess.Popen) -> None:
         proc.wait()
 
 
+def server_command(root: Path, plan_file: Path, port: int, out_dir: Path, map_name: str,
+                   scen: Path) -> list[str]:  # fmt: skip
+    """SMART's ADG server command line for one plan file, as SMART's ``run_sim.py`` builds it.
+
+    Plan files are ``Agent i:(x,y,t)->`` with x the column (``--flip_coord=0``), one 0.1 s
+    control step per simulated step (``--sim_dt``, ARGoS's 10 ticks per second).
+    """
+    return [str(root / SERVER), "-p", str(plan_file), "-n", str(port), "-o",
+            str(out_dir / "stats.csv"), "-m", map_name, "-s", str(scen),
+            "--method_name=mapf-gym", "--flip_coord=0", "--sim_dt=0.1"]  # fmt: skip
+
+
+def parse_server_output(text: str) -> dict | None:
+    """The summary SMART's server prints when every robot has finished, or ``None``.
+
+    It is the first stdout line that is a JSON object holding :data:`AET_KEY` (SMART's AET,
+    simulated seconds: the mean over robots of the control steps until its last action was
+    confirmed, times ``--sim_dt``); the lines after it repeat it in words.
+    """
+    for line in text.splitlines():
+        if not line.startswith("{"):
+            continue
+        try:
+            summary = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        if isinstance(summary, dict) and isinstance(summary.get(AET_KEY), (int, float)):
+            return summary
+    return None
+
+
 def run_smart(build, args, plan_file: Path, inst, map_name: str, scen: Path, robot) -> float | str:
     """SMART's AET (s) for one plan file, or a string saying why it failed."""
     root, argos = build
@@ -148,12 +181,10 @@ def run_smart(build, args, plan_file: Path, inst, map_name: str, scen: Path, rob
         starts = [tuple(map(int, s)) for s in np.asarray(inst.starts).tolist()]
         cfg = Path(tmp) / "run.argos"
         cfg.write_text(argos_config(inst.grid, starts, robot, port, root / CONTROLLER))
-        server_cmd = [str(root / SERVER), "-p", str(plan_file), "-n", str(port), "-o",
-                      str(Path(tmp) / "stats.csv"), "-m", map_name, "-s", str(scen),
-                      "--method_name=mapf-gym", "--flip_coord=0", "--sim_dt=0.1"]  # fmt: skip
-        server = subprocess.Popen(server_cmd, cwd=tmp, stdout=subprocess.PIPE, text=True,
+        cmd = server_command(root, plan_file, port, Path(tmp), map_name, scen)
+        server = subprocess.Popen(cmd, cwd=tmp, stdout=subprocess.PIPE, text=True,
                                   stderr=subprocess.DEVNULL, start_new_session=True)  # fmt: skip
-        time.sleep(1.0)
+        time.sleep(1.0)  # SMART's run_sim.py: the server listens before the robots connect
         client = subprocess.Popen([argos, "-c", str(cfg)], cwd=tmp, env=argos_env(args),
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                   start_new_session=True)  # fmt: skip
@@ -164,10 +195,10 @@ def run_smart(build, args, plan_file: Path, inst, map_name: str, scen: Path, rob
         finally:
             _stop(client)
             _stop(server)
-        for line in out.splitlines():
-            if line.startswith("{"):
-                return float(json.loads(line)["simulated average sum of cost seconds"])
-        return f"no result (server exit {server.returncode})"
+        summary = parse_server_output(out)
+        if summary is None:
+            return f"no result (server exit {server.returncode})"
+        return float(summary[AET_KEY])
 
 
 def ours(plan_file: Path, inst, robot: RobotModel, profile: str) -> float:
@@ -176,12 +207,15 @@ def ours(plan_file: Path, inst, robot: RobotModel, profile: str) -> float:
     return res.aet if res.status == "completed" else float("nan")
 
 
-def shared_plans(shared: Path, max_robots: int) -> list[tuple[Path, str, str, int]]:
-    """``(plan file, map, scenario number, robots)`` of the shared plans, sorted."""
+def shared_plans(shared: Path, max_robots: int, only: str = "") -> list[tuple[Path, str, str, int]]:
+    """``(plan file, map, scenario number, robots)`` of the shared plans, sorted.
+
+    Only files with at most ``max_robots`` robots whose name contains ``only``.
+    """
     out = []
     for path in sorted((shared / "smart-plans").glob("*.paths.txt")):
         m = PLAN_NAME.match(path.name)
-        if m and int(m.group(3)) <= max_robots:
+        if m and int(m.group(3)) <= max_robots and only in path.name:
             out.append((path, m.group(1), m.group(2), int(m.group(3))))
     return out
 
@@ -246,8 +280,14 @@ def print_row(row: dict) -> None:
           f"{row['testbed']:9.2f} {rt:7.3f}", flush=True)  # fmt: skip
 
 
-def model_ratios(rows: list[dict]) -> None:
-    """Rotation AET / standard AET on the PBS plans, per robot set and executor."""
+def model_ratios(rows: list[dict]) -> dict[tuple[str, str], float]:
+    """Rotation AET / standard AET on the PBS plans, per robot set and executor (printed).
+
+    Returns:
+        ``{(robot, executor): mean ratio}`` over the instances solved on both models, for
+        ``executor`` in ``smart``, ``ideal``, ``testbed`` (where there are figures).
+    """
+    out = {}
     for robot in sorted({r["robot"] for r in rows}):
         by = {(r["plan"].rsplit("-pbs-", 1)[0], r["model"]): r for r in rows if r["robot"] == robot}
         pairs = [(by[k, "rotation"], by[k, "standard"]) for k, m in by if m == "standard"
@@ -255,17 +295,20 @@ def model_ratios(rows: list[dict]) -> None:
         for key in ("smart", "ideal", "testbed"):
             ratios = [a[key] / b[key] for a, b in pairs if a[key] and b[key]]
             if ratios:
+                out[robot, key] = float(np.mean(ratios))
                 print(f"model ratio rotation/standard, {robot} robot, {key:<8}: "
-                      f"{np.mean(ratios):.3f} over {len(ratios)} instances")  # fmt: skip
+                      f"{out[robot, key]:.3f} over {len(ratios)} instances")  # fmt: skip
+    return out
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     """Run the comparison; 0 also when skipped for want of a SMART build."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--smart", default=None, help="SMART checkout with its build/ folder")
     ap.add_argument("--argos", default=None, help="ARGoS3 install prefix (default: PATH)")
     ap.add_argument("--shared", default=None, help="shared data folder")
     ap.add_argument("--max-robots", type=int, default=100)
+    ap.add_argument("--only", default="", help="only shared plans whose name contains this")
     ap.add_argument(
         "--robots", nargs="+", default=["stated", "testbed"], choices=["stated", "testbed"]
     )
@@ -277,7 +320,7 @@ def main() -> int:
     ap.add_argument("--timeout", type=float, default=900.0, help="seconds per SMART run")
     ap.add_argument("--json", type=Path, default=None, help="also write the rows here")
     ap.add_argument("--ours-only", action="store_true", help="no SMART: this package only")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     build = None if args.ours_only else smart_build(args)
     if build is None and not args.ours_only:
         return 0
@@ -287,7 +330,7 @@ def main() -> int:
     rows: list[dict] = []
     with tempfile.TemporaryDirectory(prefix="vs_smart_plans_") as folder:
         items = [] if args.no_pbs else pbs_plans(args, shared, Path(folder))
-        for item in [*shared_plans(shared, args.max_robots), *items]:
+        for item in [*shared_plans(shared, args.max_robots, args.only), *items]:
             rows += compare(args, build, shared, item, args.robots)
     model_ratios([r for r in rows if r["model"] != "lns"])
     for key in ("ideal", "testbed"):
