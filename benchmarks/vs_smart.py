@@ -3,7 +3,7 @@
 Usage::
 
     python benchmarks/vs_smart.py --smart SMART_DIR [--argos ARGOS_PREFIX] [--shared PATH]
-        [--max-robots 100] [--robots stated testbed] [--pbs-map random-64-64-10
+        [--max-robots 100] [--only TEXT] [--robots stated testbed] [--pbs-map random-64-64-10
         --pbs-agents 50 --pbs-scens 1 2 3 | --no-pbs] [--timeout 900] [--json OUT]
 
 ``SMART_DIR`` is a SMART checkout built by its README (``SMART_DIR/build/server/ADG_server``
