@@ -306,7 +306,7 @@ def load_plan_and_instance(args: argparse.Namespace) -> PlanInput:
         ConfigError: for a negative ``--agents``; format errors name file and line.
         DataNotFoundError: if the map or scenario is missing; the message tells how to get it.
     """
-    from mapf_gym.maps.benchmarks import resolve_instance
+    from mapf_gym.maps.resolve import resolve_instance
     from mapf_gym.plan.io import detect_format, parse_plan
     from mapf_gym.textio import read_text
 

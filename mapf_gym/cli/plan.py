@@ -240,7 +240,7 @@ class _Progress:
 
 def run(args: argparse.Namespace) -> int:
     """Run the ``plan`` subcommand; returns the exit code."""
-    from mapf_gym.maps.benchmarks import resolve_instance
+    from mapf_gym.maps.resolve import resolve_instance
     from mapf_gym.plan import validate
     from mapf_gym.plan.io import write_plan
     from mapf_gym.planners import get, get_model

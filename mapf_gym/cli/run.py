@@ -72,7 +72,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from mapf_gym.maps.benchmarks import resolve_instance
+    from mapf_gym.maps.resolve import resolve_instance
     from mapf_gym.planners import get, get_model
 
     if args.gif is None and args.html is None and not args.no_replay:

@@ -11,7 +11,6 @@ from mapf_gym.maps.benchmarks import (
     list_scens,
     load_map,
     locate_map,
-    resolve_instance,
 )
 from mapf_gym.maps.generators import (
     empty_map,
@@ -34,6 +33,7 @@ from mapf_gym.maps.movingai import (
     write_map,
     write_scen,
 )
+from mapf_gym.maps.resolve import resolve_instance
 
 __all__ = [
     "ALIASES",

@@ -21,13 +21,10 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from mapf_gym.errors import ConfigError, DataNotFoundError, MapFormatError, ScenarioFormatError
 from mapf_gym.maps.generators import generate_map, is_generatable, needs_seed
 from mapf_gym.maps.grid import GridMap
-from mapf_gym.maps.instance import Instance, random_instance
-from mapf_gym.maps.movingai import ScenarioEntry, instance_from_entries, read_map, read_scen
+from mapf_gym.maps.movingai import ScenarioEntry, read_map, read_scen
 from mapf_gym.textio import check_input_file
 
 PathLike = str | os.PathLike[str]
@@ -63,7 +60,7 @@ _SCEN_DIRS = {
     "even": ("scens", "scen-even", "mapf-scen-even/scen-even", "scen", "."),
 }
 _SCEN_SHORT = re.compile(r"(random|even)-(\d+)")
-_HOW_TO_GET = (
+HOW_TO_GET = (
     "run `mapf-gym data fetch` to download the MovingAI benchmark, or set "
     f"{DATA_ENV} to a folder that holds it"
 )
@@ -170,7 +167,8 @@ def _present(path: Path) -> bool:
     return path.is_file() or (os.path.lexists(path) and not path.is_dir())
 
 
-def _looks_like_path(text: str) -> bool:
+def looks_like_path(text: str) -> bool:
+    """Whether ``text`` is meant as a file path (a folder separator or a map/scen suffix)."""
     return os.sep in text or "/" in text or text.endswith((".map", ".scen"))
 
 
@@ -195,7 +193,7 @@ def locate_map(
     """
     text = os.fspath(name_or_path)
     path = Path(text).expanduser()
-    if _looks_like_path(text):
+    if looks_like_path(text):
         if _present(path):
             return MapSource(path.name.removesuffix(".map"), path, False)
         _reject_directory(path, MapFormatError, ".map")
@@ -212,7 +210,7 @@ def locate_map(
         return MapSource(path.name.removesuffix(".map"), path, False)
     _reject_directory(path, MapFormatError, ".map")
     why = "cannot be generated" if not is_generatable(name) else "generation is disabled"
-    raise DataNotFoundError(f"map {name!r} is not in {root} and {why}; {_HOW_TO_GET}")
+    raise DataNotFoundError(f"map {name!r} is not in {root} and {why}; {HOW_TO_GET}")
 
 
 def _reject_directory(
@@ -223,7 +221,7 @@ def _reject_directory(
         raise error(f"is a directory, not a {suffix} file", path)
 
 
-def _read_map_file(path: Path) -> GridMap:
+def read_map_file(path: Path) -> GridMap:
     """:func:`read_map`; a format error in a file not named ``*.map`` says it was read as one."""
     check_input_file(path, MapFormatError)  # not a regular file: no hint about its content
     try:
@@ -238,8 +236,8 @@ def _read_map_file(path: Path) -> GridMap:
         ) from exc
 
 
-def _read_scen_file(path: Path) -> list[ScenarioEntry]:
-    """:func:`read_scen`, with the same hint as :func:`_read_map_file` for other suffixes."""
+def read_scen_file(path: Path) -> list[ScenarioEntry]:
+    """:func:`read_scen`, with the same hint as :func:`read_map_file` for other suffixes."""
     check_input_file(path, ScenarioFormatError)
     try:
         return read_scen(path)
@@ -279,15 +277,16 @@ def load_map(
     """
     source = locate_map(name_or_path, data_dir, allow_generated=allow_generated)
     if source.path is not None:
-        return _read_map_file(source.path)
-    return _generated_map(source.name, _root(data_dir), seed, stacklevel=3)
+        return read_map_file(source.path)
+    return generated_map(source.name, _root(data_dir), seed, stacklevel=3)
 
 
-def _generated_map(name: str, root: Path, seed: int, stacklevel: int) -> GridMap:
+def generated_map(name: str, root: Path, seed: int, stacklevel: int) -> GridMap:
+    """The generated substitute of benchmark map ``name``, warning that ``root`` lacks it."""
     seeded = f" with seed {seed}" if needs_seed(name) else ""
     warnings.warn(
         f"benchmark map {name!r} not found in {root}; using a generated map of the "
-        f"same family{seeded} ({_HOW_TO_GET})",
+        f"same family{seeded} ({HOW_TO_GET})",
         GeneratedMapWarning,
         stacklevel=stacklevel,
     )
@@ -316,15 +315,15 @@ def find_scen(map_name: str, scen: PathLike = "random-1", data_dir: PathLike | N
         ScenarioFormatError: if ``scen`` is a directory.
         ConfigError: if ``scen`` is neither a file nor a short name.
     """
-    return _find_scen(map_name, os.fspath(scen), _root(data_dir), ())
+    return find_scen_near(map_name, os.fspath(scen), _root(data_dir), ())
 
 
-def _find_scen(map_name: str, text: str, root: Path, near: tuple[Path, ...]) -> Path:
+def find_scen_near(map_name: str, text: str, root: Path, near: tuple[Path, ...]) -> Path:
     """:func:`find_scen`, also trying the scenario folders next to the ``near`` folders."""
     path = Path(text).expanduser()
-    if _looks_like_path(text) and _present(path):
+    if looks_like_path(text) and _present(path):
         return path
-    if _looks_like_path(text):
+    if looks_like_path(text):
         _reject_directory(path, ScenarioFormatError, ".scen")
         if not (path.parent == Path(".") and text.endswith(".scen")):
             raise DataNotFoundError(f"scenario file {text!r} does not exist (or is not a file)")
@@ -342,91 +341,5 @@ def _find_scen(map_name: str, text: str, root: Path, near: tuple[Path, ...]) -> 
             if found is None and (folder / sub / file_name).is_file():
                 found = folder / sub / file_name
     if found is None:
-        raise DataNotFoundError(f"scenario {file_name} is not in {root}; {_HOW_TO_GET}")
+        raise DataNotFoundError(f"scenario {file_name} is not in {root}; {HOW_TO_GET}")
     return found
-
-
-def resolve_instance(
-    map: PathLike,
-    scen: PathLike | None = None,
-    agents: int | None = None,
-    data_dir: PathLike | None = None,
-    seed: int | None = None,
-    *,
-    allow_random: bool = True,
-) -> Instance:
-    """Build the instance the CLI asks for.
-
-    Args:
-        map: a ``.map`` file, or a benchmark name or alias.
-        scen: a ``.scen`` file, or a short name (``random-1``, ``even-3``); ``None`` means
-            ``random-1``. Short names are looked up in the data folder, then next to a
-            given map file (its folder and that folder's parent, in the layouts above).
-        agents: use the first ``agents`` entries of the scenario (all if ``None``).
-        data_dir: the data folder (see :func:`data_dir`).
-        seed: seed of generated substitutes (map and random instance); ``None`` means
-            :data:`FALLBACK_SEED`, so runs stay reproducible.
-        allow_random: if False, a missing scenario raises :class:`DataNotFoundError` instead
-            of being replaced by a random instance (for plans, which solve one instance).
-
-    A scenario written for another map name is used, with a ``UserWarning``.
-
-    When the map is generated (no data on disk) and the scenario, given by short name, is
-    not on disk either, a random instance of ``agents`` robots is drawn from ``seed``
-    instead, with a :class:`GeneratedMapWarning` (unless ``allow_random`` is False).
-
-    Raises:
-        DataNotFoundError: if a needed file is missing and no substitute applies.
-        MapFormatError, ScenarioFormatError: for malformed files (naming file and line) or a
-            scenario that does not fit its map or has fewer than ``agents`` entries.
-        ConfigError: for a negative ``agents``, or a random instance without ``agents``.
-    """
-    if agents is not None and (int(agents) != agents or agents < 0):
-        raise ConfigError(f"agents must be a non-negative integer, got {agents!r}")
-    seed = FALLBACK_SEED if seed is None else int(seed)
-    source = locate_map(map, data_dir)
-    if source.path is None:
-        grid = _generated_map(source.name, _root(data_dir), seed, stacklevel=3)
-        near: tuple[Path, ...] = ()
-    else:
-        grid = _read_map_file(source.path)
-        near = (source.path.parent, source.path.parent.parent)
-    scen_text = "random-1" if scen is None else os.fspath(scen)
-    try:
-        scen_path = _find_scen(source.name, scen_text, _root(data_dir), near)
-    except DataNotFoundError as exc:
-        if not source.generated or _looks_like_path(scen_text):
-            raise
-        if not allow_random:
-            raise DataNotFoundError(
-                f"benchmark map {source.name!r} and its scenario {scen_text!r} are not in "
-                f"{_root(data_dir)} (a random instance is not a substitute here); {_HOW_TO_GET}"
-            ) from exc
-        return _random_fallback(grid, scen_text, agents, seed)
-    entries = _read_scen_file(scen_path)
-    k = len(entries) if agents is None else int(agents)
-    others = sorted({Path(e.map_file).name.removesuffix(".map") for e in entries[:k]} - {grid.name})
-    if others:
-        warnings.warn(
-            f"{scen_path}: scenario is for map {others[0]!r}, used on map {grid.name!r}",
-            UserWarning,
-            stacklevel=2,
-        )
-    label = f"{scen_path.name.removesuffix('.scen')}:{k}"
-    return instance_from_entries(grid, entries, k, path=scen_path, name=label)
-
-
-def _random_fallback(grid: GridMap, scen: str, agents: int | None, seed: int) -> Instance:
-    if agents is None:
-        raise ConfigError(
-            f"scenario {scen!r} of generated map {grid.name!r} is not on disk, so a random "
-            "instance is drawn instead: pass the number of agents"
-        )
-    warnings.warn(
-        f"scenario {grid.name}-{scen} not found; drawing a random instance of {agents} "
-        f"agents on the generated map with seed {seed} ({_HOW_TO_GET})",
-        GeneratedMapWarning,
-        stacklevel=3,
-    )
-    inst = random_instance(grid, int(agents), np.random.default_rng(seed))
-    return Instance(grid, inst.starts, inst.goals, name=f"{grid.name}-generated-{seed}:{agents}")

@@ -12,6 +12,7 @@ import pytest
 import mapf_gym.cli.execute as cli_execute
 import mapf_gym.cli.plan as cli_plan
 import mapf_gym.maps.benchmarks as benchmarks
+import mapf_gym.maps.resolve as resolve
 import mapf_gym.planners as planners
 import mapf_gym.textio as textio
 from mapf_gym.cli import main
@@ -149,7 +150,7 @@ def test_replay_paths_checked_before_any_work(files, tmp_path, capsys, monkeypat
 
 
 def test_plan_out_checked_before_planning(files, tmp_path, capsys, monkeypatch):
-    _forbid(monkeypatch, benchmarks, "resolve_instance")
+    _forbid(monkeypatch, resolve, "resolve_instance")
     _forbid(monkeypatch, planners, "get")
     code, _, err = _run(capsys, ["plan", *files[:4], "--out", str(tmp_path)])
     assert code == 2 and f"--out {tmp_path}: is a directory" in err
@@ -217,7 +218,7 @@ def test_generated_map_with_a_scenario_file_is_fine(tmp_path, capsys):
 def test_resolve_instance_allow_random_false(tmp_path):
     with pytest.raises(DataNotFoundError, match="mapf-gym data fetch"):
         with pytest.warns(benchmarks.GeneratedMapWarning):
-            benchmarks.resolve_instance("random", None, 5, tmp_path, allow_random=False)
+            resolve.resolve_instance("random", None, 5, tmp_path, allow_random=False)
 
 
 def test_plan_input_has_no_substitute_seed(files, capsys):
