@@ -8,7 +8,10 @@ standard model; listed in ``REFERENCE`` below and in the README). Anytime planne
 time limit; ``--first`` stops them at their first plan (time to first plan only, fast sweeps).
 ``--baseline pp`` also runs that planner on each instance and prints the runtime and SoC
 ratios against it (the machine is shared, so ratios measured in the same run are the figures
-to compare, not absolute times).
+to compare, not absolute times). ``--option key=value`` passes planner options (e.g. CBS's
+reasoning switches ``target=false``); ``--markdown`` ends with the summary as a Markdown
+table (largest k, time to the first plan, SoC at the limit against the lower bound, and the
+C++ reference), the table of the README's "Planner benchmark".
 
 Examples::
 
@@ -19,6 +22,7 @@ Examples::
     python benchmarks/planners.py --planners lacam --maps warehouse-10-20-10-2-1 --start 1000 \\
         --first --baseline pp --time-limit 60
     python benchmarks/planners.py --planners lns --models kinodynamic --k 0.5 --start 100
+    python benchmarks/planners.py --planners cbs --option rectangle=false --start 120 --markdown
 """
 
 from __future__ import annotations
@@ -46,6 +50,22 @@ REFERENCE = {
 }
 
 
+def parse_option(text: str) -> tuple[str, object]:
+    """``key=value`` with the value read as a bool, int, float or string."""
+    key, sep, raw = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"expected key=value, got {text!r}")
+    low = raw.lower()
+    if low in ("true", "false"):
+        return key, low == "true"
+    for kind in (int, float):
+        try:
+            return key, kind(raw)
+        except ValueError:
+            pass
+    return key, raw
+
+
 def data_dir(arg: str | None) -> Path:
     """The movingai folder (maps/ and scens/)."""
     if arg:
@@ -64,13 +84,21 @@ class _FirstPlan(Exception):
 
 
 def run_one(
-    planner_name: str, inst, model: str, k: float, limit: float, seed: int, first_only: bool = False
+    planner_name: str,
+    inst,
+    model: str,
+    k: float,
+    limit: float,
+    seed: int,
+    first_only: bool = False,
+    options: dict | None = None,
 ) -> dict:
     """Solve one instance; for anytime planners also record the first plan's time.
 
-    With ``first_only`` an anytime planner stops at its first plan.
+    With ``first_only`` an anytime planner stops at its first plan; ``options`` go to
+    ``get(planner_name, **options)``.
     """
-    planner = get(planner_name)
+    planner = get(planner_name, **(options or {}))
     first: list[float] = []
 
     def on_plan(r) -> None:
@@ -110,18 +138,19 @@ def baseline_line(args, r: dict, inst, model: str) -> str:
             f"{r['soc'] / b['soc']:.3f}")  # fmt: skip
 
 
-def sweep(args, planner: str, model: str, map_name: str, folder: Path) -> tuple[int, str]:
-    """Increase the agents until a failure; returns (largest solved, its summary)."""
+def sweep(args, planner: str, model: str, map_name: str, folder: Path) -> tuple[int, str, dict]:
+    """Increase the agents until a failure; returns (largest solved, its summary, its figures)."""
     scen = folder / "scens" / f"{map_name}-random-1.scen"
     step = args.step or STEPS.get(planner, 50)
-    n, best, summary = args.start or step, 0, "-"
+    n, best, summary, figures = args.start or step, 0, "-", {}
     while n <= args.max_agents:
         try:
             inst = load_instance(folder / "maps" / f"{map_name}.map", scen, n)
         except Exception as exc:  # scenario shorter than n agents
             print(f"  stop at {n} agents: {exc}")
             break
-        r = run_one(planner, inst, model, args.k, args.time_limit, args.seed, args.first)
+        r = run_one(planner, inst, model, args.k, args.time_limit, args.seed, args.first,
+                    planner_options(args, planner))  # fmt: skip
         lb = lower_bound(inst, model, args.k)
         soc = "-" if r["soc"] is None else f"{r['soc']:.0f}"
         first = "" if r["first"] is None else f" first plan {r['first']:.2f} s"
@@ -136,8 +165,33 @@ def sweep(args, planner: str, model: str, map_name: str, folder: Path) -> tuple[
             break
         best = n
         summary = f"{r['runtime']:.2f} s, soc {soc} (lb {lb:.0f}){first}"
+        figures = {**r, "lb": lb}
         n += step
-    return best, summary
+    return best, summary, figures
+
+
+def planner_options(args, planner: str) -> dict:
+    """The ``--option`` values, for the planners under test (not the baseline)."""
+    return dict(args.option) if planner in args.planners else {}
+
+
+def markdown(args, rows: list) -> list[str]:
+    """The summary as a Markdown table, one row per planner, model and map."""
+    head = (f"| planner | model | map | largest k in {args.time_limit:g} s | its runtime | "
+            "first plan | SoC at the limit / lb | C++ reference (60 s, standard) |")  # fmt: skip
+    lines = [head, "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for planner, model, map_name, best, _, f in rows:
+        plain = model == "standard" and args.k == 0
+        ref = REFERENCE.get((planner, map_name), "-") if plain else "-"
+        name = model if args.k == 0 else f"{model}, k = {args.k:g}"
+        if not f:
+            lines.append(f"| {planner} | {name} | {map_name} | none | | | | {ref} |")
+            continue
+        first = "-" if f["first"] is None else f"{f['first']:.2f} s"
+        ratio = f"{f['soc']:.0f} / {f['lb']:.0f} ({f['soc'] / max(f['lb'], 1e-9):.3f})"
+        lines.append(f"| {planner} | {name} | {map_name} | {best} | {f['runtime']:.2f} s | "
+                     f"{first} | {ratio} | {ref} |")  # fmt: skip
+    return lines
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -156,6 +210,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--max-agents", type=int, default=1000)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--data", default=None, help="movingai folder (default ../shared/movingai)")
+    p.add_argument(
+        "--option",
+        action="append",
+        type=parse_option,
+        default=[],
+        metavar="K=V",
+        help="planner option (repeatable), e.g. --option target=false",
+    )
+    p.add_argument("--markdown", action="store_true", help="also print the summary as a table")
     args = p.parse_args(argv)
     if args.k == int(args.k):
         args.k = int(args.k)  # grid models take whole timesteps
@@ -172,14 +235,16 @@ def main(argv: list[str] | None = None) -> int:
     for map_name in args.maps:
         for planner in args.planners:
             for model in args.models:
-                best, summary = sweep(args, planner, model, map_name, folder)
-                rows.append((planner, model, map_name, best, summary))
+                best, summary, figures = sweep(args, planner, model, map_name, folder)
+                rows.append((planner, model, map_name, best, summary, figures))
     print(f"\nlargest agent count solved within {args.time_limit} s:")
-    for planner, model, map_name, best, summary in rows:
+    for planner, model, map_name, best, summary, _ in rows:
         plain = model == "standard" and args.k == 0
         ref = REFERENCE.get((planner, map_name), "") if plain else ""
         print(f"  {planner:12s} {model:9s} {map_name:24s} {best:4d} agents ({summary})"
               + (f"  [reference 60 s: {ref}]" if ref else ""))  # fmt: skip
+    if args.markdown:
+        print("\n" + "\n".join(markdown(args, rows)))
     return 0
 
 

@@ -17,12 +17,13 @@ from mapf_gym.planners.models import (
     get_model,
     register_model,
 )
-from mapf_gym.planners.objective import CostPredictor, PlanCost
+from mapf_gym.planners.objective import CostPredictor, CostTracker, PlanCost, TrackedCost
 from mapf_gym.planners.registry import available, get, register
 
 __all__ = [
     "STATUSES",
     "CostPredictor",
+    "CostTracker",
     "MAPFModel",
     "PlanCost",
     "PlanResult",
@@ -30,6 +31,7 @@ __all__ = [
     "RotationModel",
     "StandardModel",
     "Timer",
+    "TrackedCost",
     "available",
     "available_models",
     "get",

@@ -42,7 +42,7 @@ from mapf_gym.planners.base import Planner, PlanResult, Timer
 from mapf_gym.planners.lns_neighbourhoods import HEURISTICS, AdaptiveWeights
 from mapf_gym.planners.lns_state import LNSState, improved
 from mapf_gym.planners.models import MAPFModel
-from mapf_gym.planners.objective import Objective, resolve_objective
+from mapf_gym.planners.objective import Objective, objective_tracker, resolve_objective
 from mapf_gym.planners.registry import register
 from mapf_gym.planners.search import FOUND, SingleAgentSolver
 
@@ -73,6 +73,12 @@ class LNS(Planner):
             instance)``; see :mod:`~mapf_gym.planners.objective`). With a plan cost the
             repairs are not bounded by the old cost and every repaired plan is evaluated;
             it is kept when its cost did not increase, and there is no lower-bound stop.
+            An objective with ``tracker(instance)`` (``TrackedCost``) is evaluated
+            incrementally, from the changed robots' paths only.
+        soc_slack: with a plan-cost objective, bound each repair by the neighbourhood's old
+            sum of costs plus this much per replanned robot (timesteps, or seconds on the
+            kinodynamic model), as the sum-of-costs search is bounded by the old cost;
+            ``None`` (default): unbounded repairs.
     """
 
     anytime = True
@@ -88,6 +94,7 @@ class LNS(Planner):
         expansion_limit: int | None = 200_000,
         repair_expansion_limit: int | None = 30_000,
         objective: Objective = "soc",
+        soc_slack: float | None = None,
     ):
         if neighbourhood_size < 2:
             raise ConfigError(f"neighbourhood_size must be >= 2, got {neighbourhood_size}")
@@ -108,8 +115,17 @@ class LNS(Planner):
         self.max_iterations = max_iterations
         self.expansion_limit = expansion_limit
         self.repair_expansion_limit = repair_expansion_limit
+        if soc_slack is not None and not soc_slack >= 0:
+            raise ConfigError(f"soc_slack must be >= 0 or None, got {soc_slack}")
         self.objective = objective
+        self.soc_slack = None if soc_slack is None else float(soc_slack)
         self._cost = resolve_objective(objective)
+
+    def warm_up(self) -> None:
+        """Load the objective's compiled kernels, when it has a ``warm_up()``, off the clock."""
+        warm = getattr(self.objective, "warm_up", None)
+        if callable(warm):
+            warm()
 
     # ------------------------------------------------------------------ run
     def run_iter(
@@ -121,7 +137,8 @@ class LNS(Planner):
         solver, early = self.prepare(instance, model, timer, seed)
         if early is not None:
             return early
-        state = LNSState(self, instance, model, solver, timer, seed, self._cost)
+        tracker = None if self._cost is None else objective_tracker(self.objective, instance)
+        state = LNSState(self, instance, model, solver, timer, seed, self._cost, tracker)
         paths, tries = self._initial(solver, n, timer, rng)
         state.counts["initial_tries"] = tries
         if paths is None:

@@ -9,7 +9,9 @@ the agent-based heuristic.
 
 With the sum of costs as the objective each repair search is bounded by the neighbourhood's
 old cost (a repair that cannot match it stops inside the search). With another objective
-(any cost of whole plans) the repairs are unbounded and the repaired plan is evaluated whole.
+(any cost of whole plans) the repairs are unbounded and the repaired plan is evaluated: by
+the objective's tracker when it has one (told only the changed robots' paths, see
+:class:`~mapf_gym.planners.objective.TrackedCost`), else whole.
 """
 
 from __future__ import annotations
@@ -31,11 +33,21 @@ from mapf_gym.planners.lns_neighbourhoods import (
     shared_cell_neighbourhood,
 )
 from mapf_gym.planners.models import GridModel, MAPFModel
-from mapf_gym.planners.objective import PlanCost, plan_cost
+from mapf_gym.planners.objective import CostTracker, PlanCost, finite_cost, plan_cost
 from mapf_gym.planners.search import FOUND, INFEASIBLE, GridSolver, SingleAgentSolver
 
 #: Slack (s or timesteps) on a repair's cost bound, so float sums never reject a tie.
 BOUND_SLACK = 1e-6
+
+
+def same_path(a: Any, b: Any) -> bool:
+    """Whether two paths of one model are equal (same states, cells, headings and times)."""
+    if a is b:
+        return True
+    if a.cost != b.cost:
+        return False
+    keys = ("states", "cells", "headings", "times")
+    return all(np.array_equal(getattr(a, k), getattr(b, k)) for k in keys if hasattr(a, k))
 
 
 def improvement_tolerance(value: float) -> float:
@@ -59,15 +71,18 @@ class LNSState:
         timer: the run's clock.
         seed: the run's seed (recorded in results).
         cost: the objective on whole plans, or ``None`` for the sum of costs.
+        tracker: the objective's incremental tracker (used instead of ``cost`` when given).
     """
 
     def __init__(
         self, planner: Planner, instance: Instance, model: MAPFModel, solver: SingleAgentSolver,
         timer: Timer, seed: int, cost: PlanCost | None = None,
+        tracker: CostTracker | None = None,
     ):  # fmt: skip
         self.lns = planner
         self.instance, self.model, self.solver = instance, model, solver
         self.timer, self.seed, self.cost = timer, seed, cost
+        self.tracker = tracker
         self.n = instance.num_robots
         grid = instance.grid
         self.grid_model = isinstance(model, GridModel)
@@ -93,7 +108,7 @@ class LNSState:
         self.weights: list[float] = []
         self.counts = {
             "accepted": 0, "improved": 0, "rejected": 0, "repair_failed": 0, "interrupted": 0,
-            "skipped": 0,
+            "skipped": 0, "unchanged": 0,
         }  # fmt: skip
         self._robot_paths: dict[int, tuple[Any, RobotPath]] = {}
         self._best_elapsed = 0.0
@@ -111,26 +126,33 @@ class LNSState:
             self.costs[i] = p.cost
         self.soc = float(self.costs.sum())
         self.initial_soc = self.soc
+        if self.tracker is not None:
+            self.tracker.update({i: self._robot_path(i, p) for i, p in enumerate(self.paths)})
         self.value = self.soc if self.cost is None else self.evaluate()
         self.initial_value = self.value
         self._best_elapsed = self.timer.elapsed()
 
+    def _robot_path(self, i: int, path: Any) -> RobotPath:
+        """Robot ``i``'s ``path`` as a :class:`RobotPath` (cached for its current path)."""
+        cached = self._robot_paths.get(i)
+        if cached is None or cached[0] is not path:
+            cached = (path, self.model.to_robot_path(path, self.instance, i))
+            if path is self.paths[i]:
+                self._robot_paths[i] = cached
+        return cached[1]
+
     def plan(self) -> Plan:
         """The current paths as a :class:`Plan`; converts only the paths that changed."""
-        robot_paths = []
-        for i, p in enumerate(self.paths):
-            cached = self._robot_paths.get(i)
-            if cached is None or cached[0] is not p:
-                cached = (p, self.model.to_robot_path(p, self.instance, i))
-                self._robot_paths[i] = cached
-            robot_paths.append(cached[1])
+        robot_paths = [self._robot_path(i, p) for i, p in enumerate(self.paths)]
         meta = {"planner": self.lns.name, "seed": self.seed, "k": self.model.k,
                 "runtime": self.timer.elapsed()}  # fmt: skip
         return Plan(tuple(robot_paths), model=self.model.name, metadata=meta)
 
     def evaluate(self) -> float:
-        """The objective of the current paths."""
+        """The objective of the current paths (from the tracker when there is one)."""
         assert self.cost is not None
+        if self.tracker is not None:
+            return finite_cost(self.tracker.value(), self.lns.objective)
         return plan_cost(self.cost, self.plan(), self.instance)
 
     def at_lower_bound(self) -> bool:
@@ -183,15 +205,22 @@ class LNSState:
     def _repair(
         self, group: list[int], old: dict[int, Any], rng: np.random.Generator
     ) -> tuple[dict[int, Any], str]:
-        """Replan ``group`` with PP in a random order (bounded by the old cost for the SoC)."""
+        """Replan ``group`` with PP in a random order, bounded by the old cost.
+
+        With a plan-cost objective the bound is the old cost plus ``soc_slack`` per robot of
+        the group (no bound when ``soc_slack`` is ``None``).
+        """
         budget = sum(p.cost for p in old.values())
+        slack = self.lns.soc_slack if self.cost is not None else 0.0
+        if slack is not None:
+            budget += slack * len(group)
         # the robots still to replan cost at least their shortest distances, so a robot
         # whose path would push the total over the old cost is pruned inside the search
         rest = float(self.shortest[group].sum())
         total, new = 0.0, {}
         for a in rng.permutation(group).tolist():
             rest -= float(self.shortest[a])
-            bound = None if self.cost is not None else budget - total - rest + BOUND_SLACK
+            bound = None if slack is None else budget - total - rest + BOUND_SLACK
             out = self.solver.plan(
                 a, self.table, deadline=self.timer.deadline,
                 max_expansions=self.lns.repair_expansion_limit, max_cost=bound,
@@ -204,13 +233,24 @@ class LNSState:
         return new, FOUND
 
     def _judge(self, group: list[int], old: dict[int, Any], new: dict[int, Any]) -> str:
-        """Evaluate the repaired plan with the objective: ``"found"`` to keep it."""
+        """Evaluate the repaired plan with the objective: ``"found"`` to keep it.
+
+        A repair that gave every robot its old path again keeps the objective unevaluated.
+        """
+        if all(same_path(new[a], old[a]) for a in group):
+            self.counts["unchanged"] += 1
+            self._pending = self.value
+            return FOUND
         for a in group:
             self.paths[a] = new[a]
+        if self.tracker is not None:
+            self.tracker.update({a: self._robot_path(a, new[a]) for a in group})
         value = self.evaluate()
         for a in group:
             self.paths[a] = old[a]
         if value > self.value + improvement_tolerance(self.value):
+            if self.tracker is not None:
+                self.tracker.update({a: self._robot_path(a, old[a]) for a in group})
             return "worse"
         self._pending = value
         return FOUND

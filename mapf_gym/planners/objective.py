@@ -10,6 +10,14 @@ Pass it as a planner option (``get("lns", objective=...)``).
   AET predictor that the studies fit (the planners accept the object; they never import the
   studies package).
 
+An objective that also has ``tracker(instance) -> CostTracker`` (:class:`TrackedCost`; the
+studies' ``AETPredictor`` has one) is evaluated incrementally by ``lns``: the tracker is told
+the paths of the robots each iteration changed and returns the new cost, instead of the
+whole plan being evaluated again (for the AET predictor on 200 robots, about 4 ms instead of
+60 ms per iteration, so that equal planning time gives the search about as many iterations
+as with the sum of costs). An objective's optional ``warm_up()`` is called before the
+planner's clock starts (to load compiled kernels).
+
 >>> from mapf_gym.maps import GridMap, Instance
 >>> from mapf_gym.planners import get
 >>> inst = Instance(GridMap.from_ascii('.....'), [[0, 0], [4, 0]], [[2, 0], [3, 0]])
@@ -22,13 +30,14 @@ Pass it as a planner option (``get("lns", objective=...)``).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Protocol, TypeAlias, runtime_checkable
 
 import numpy as np
 
 from mapf_gym.errors import ConfigError
 from mapf_gym.maps.instance import Instance
-from mapf_gym.plan.types import Plan
+from mapf_gym.plan.types import Plan, RobotPath
 
 
 @runtime_checkable
@@ -46,6 +55,28 @@ class CostPredictor(Protocol):
 
     def predict(self, plan: Plan, instance: Instance) -> float:
         """The predicted cost of ``plan`` on ``instance``."""
+        ...
+
+
+@runtime_checkable
+class CostTracker(Protocol):
+    """A plan cost kept up to date while robots' paths change (one per planner run)."""
+
+    def update(self, paths: Mapping[int, RobotPath]) -> None:
+        """Set (or replace) the paths of some robots, ``{robot: RobotPath}``."""
+        ...
+
+    def value(self) -> float:
+        """The cost of the current plan (every robot's path set)."""
+        ...
+
+
+@runtime_checkable
+class TrackedCost(Protocol):
+    """An objective that can be evaluated incrementally on one instance."""
+
+    def tracker(self, instance: Instance) -> CostTracker:
+        """A new tracker of this cost on ``instance``, no path set yet."""
         ...
 
 
@@ -87,13 +118,27 @@ def resolve_objective(objective: Objective) -> PlanCost | None:
     )
 
 
+def objective_tracker(objective: Objective, instance: Instance) -> CostTracker | None:
+    """The objective's incremental tracker on ``instance``, or ``None`` when it has none."""
+    make = getattr(objective, "tracker", None)
+    return make(instance) if callable(make) else None
+
+
 def plan_cost(cost: PlanCost, plan: Plan, instance: Instance) -> float:
     """``cost(plan, instance)`` as a float, checked to be a finite number.
 
     Raises:
         ConfigError: when the objective returns something else (naming it and the value).
     """
-    value = cost(plan, instance)
+    return finite_cost(cost(plan, instance), cost)
+
+
+def finite_cost(value: object, source: object) -> float:
+    """An objective's ``value`` as a float, checked to be one finite number.
+
+    Raises:
+        ConfigError: naming ``source`` (the objective) and the value otherwise.
+    """
     try:
         out = (
             float(np.asarray(value, dtype=np.float64).reshape(-1)[0])
@@ -103,5 +148,5 @@ def plan_cost(cost: PlanCost, plan: Plan, instance: Instance) -> float:
     except (TypeError, ValueError):
         out = None
     if out is None or not math.isfinite(out):
-        raise ConfigError(f"objective {cost!r} returned {value!r}; expected one finite number")
+        raise ConfigError(f"objective {source!r} returned {value!r}; expected one finite number")
     return out

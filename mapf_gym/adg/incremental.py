@@ -1,0 +1,194 @@
+"""ADG features of a plan kept up to date while robots' paths change (for planner objectives).
+
+An anytime planner that minimises predicted execution time changes a few robots' paths per
+iteration and needs the ADG features of the whole plan after each change. Building the ADG
+again (:func:`~mapf_gym.adg.build_adg` plus :meth:`~mapf_gym.adg.ADG.features`) costs about
+60 ms for 200 robots on warehouse-10-20-10-2-1; :class:`IncrementalFeatures` converts only the
+changed robots' paths into actions and counts the features that studies regress on from the
+cached action arrays of all robots:
+
+* per robot (cached): ``soc``, ``actions``, ``moves``, ``rotations``, ``waits``,
+  ``type1_edges``;
+* over all robots (one compiled kernel over the cached actions, departures bucketed by
+  location): ``type2_edges_dense`` (the pairs of the full rule), ``conflict_pairs`` and
+  ``critical_path_mean`` (each robot's heaviest chain of nominal action durations through
+  the dependencies: the AET if every action took its nominal time), with
+  ``nominal_time_mean`` and ``dependency_delay_mean``;
+* ``robots`` and ``makespan``.
+
+The values equal those of ``build_adg(plan, instance).features()`` for the same plan (the
+tests compare them). The sparse ``type2_edges`` and the other critical-path features
+(``critical_path``, ``critical_path_actions``) need the built graph and are not tracked.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from mapf_gym.adg.actions import num_locations, plan_actions
+from mapf_gym.adg.build import time_ranks
+from mapf_gym.adg.features import nominal_durations
+from mapf_gym.errors import ADGCycleError, ConfigError
+from mapf_gym.maps.instance import Instance
+from mapf_gym.plan.types import Plan, RobotPath
+from mapf_gym.robot import RobotModel
+
+#: The features :meth:`IncrementalFeatures.features` returns (keys of ``ADG.features()``).
+TRACKED_FEATURES = (
+    "soc",
+    "makespan",
+    "robots",
+    "actions",
+    "moves",
+    "rotations",
+    "waits",
+    "type1_edges",
+    "type2_edges_dense",
+    "conflict_pairs",
+    "critical_path_mean",
+    "nominal_time_mean",
+    "dependency_delay_mean",
+)
+# per-robot sums, in the order of IncrementalFeatures._sums' columns
+_SUMS = ("soc", "actions", "moves", "rotations", "waits", "nominal")
+
+
+class IncrementalFeatures:
+    """The :data:`TRACKED_FEATURES` of a plan whose robots' paths are set one group at a time.
+
+    Args:
+        instance: the instance the plan solves.
+        split_moves: split moves at edge midpoints, as :func:`~mapf_gym.adg.build_adg` does
+            by default.
+        robot_model: physical parameters of the nominal action durations (default
+            ``RobotModel()``, as ``ADG.features()``).
+
+    >>> from mapf_gym.maps import GridMap, Instance
+    >>> from mapf_gym.plan import Plan
+    >>> inst = Instance(GridMap.from_ascii("..."), [(0, 0), (1, 0)], [(1, 0), (2, 0)], [1, 1])
+    >>> plan = Plan.from_cell_paths([[(0, 0), (1, 0)], [(1, 0), (2, 0)]])
+    >>> tracked = IncrementalFeatures(inst)
+    >>> tracked.set_paths(dict(enumerate(plan.paths)))
+    >>> tracked.features()["type2_edges_dense"], tracked.features()["conflict_pairs"]
+    (1, 1)
+    """
+
+    def __init__(
+        self, instance: Instance, split_moves: bool = True, robot_model: RobotModel | None = None
+    ):
+        self.instance = instance
+        self.split_moves = bool(split_moves)
+        self.robot_model = robot_model or RobotModel()
+        n = instance.num_robots
+        # per robot: start and end locations, planned times, nominal durations of its actions
+        self._loc: list[tuple[np.ndarray, ...] | None] = [None] * n
+        self._sums = np.zeros((n, len(_SUMS)), dtype=np.float64)
+        self._missing = set(range(n))
+        # per robot: (path, arrays, sums) of its current and of its previous path, so that
+        # setting the previous path again (a planner undoing a rejected change) is free
+        self._now: dict[int, tuple] = {}
+        self._before: dict[int, tuple] = {}
+
+    def set_paths(self, paths: Mapping[int, RobotPath]) -> None:
+        """Set (or replace) the paths of some robots, given as ``{robot: RobotPath}``.
+
+        Raises:
+            ConfigError: for a robot index outside the instance.
+            InvalidPlanError: a path does not start at its robot's start, jumps, or goes back
+                in time (as :func:`~mapf_gym.adg.actions.plan_actions`).
+        """
+        robots = sorted(paths)
+        if not robots:
+            return
+        n = self.instance.num_robots
+        if robots[0] < 0 or robots[-1] >= n:
+            raise ConfigError(f"robot index out of range 0..{n - 1}: {robots}")
+        known = [r for r in robots if r in self._before and self._before[r][0] is paths[r]]
+        for r in known:
+            self._store(r, *self._before[r])
+        new = [r for r in robots if r not in known]
+        if not new:
+            return
+        inst = self.instance
+        hd = None if inst.start_headings is None else inst.start_headings[new]
+        sub = Instance(inst.grid, inst.starts[new], inst.goals[new], hd, inst.name)
+        acts = plan_actions(Plan(tuple(paths[r] for r in new)), sub, self.split_moves)
+        turns = np.abs(acts.quarter_turns)
+        dur = nominal_durations(acts, self.robot_model)
+        for k, r in enumerate(new):
+            part = slice(int(acts.offsets[k]), int(acts.offsets[k + 1]))
+            arrays = (acts.start_loc[part], acts.end_loc[part], acts.planned_time[part],
+                      dur[part])  # fmt: skip
+            sums = (acts.costs[k], len(arrays[0]), acts.moves[k], turns[part].sum(),
+                    acts.wait_time[k], dur[part].sum())  # fmt: skip
+            self._store(r, paths[r], arrays, sums)
+
+    def _store(self, r: int, path: RobotPath, arrays: tuple, sums: tuple) -> None:
+        """Make ``path`` robot ``r``'s current path; its current one becomes the previous."""
+        if r in self._now:
+            self._before[r] = self._now[r]
+        self._now[r] = (path, arrays, sums)
+        self._loc[r] = arrays
+        self._sums[r] = sums
+        self._missing.discard(r)
+
+    def features(self) -> dict[str, float | int]:
+        """The tracked features of the current plan (see :data:`TRACKED_FEATURES`).
+
+        Raises:
+            ConfigError: some robot's path was never set.
+        """
+        if self._missing:
+            raise ConfigError(f"no path set for robots {sorted(self._missing)[:5]}")
+        n = self.instance.num_robots
+        sums = dict(zip(_SUMS, self._sums.sum(axis=0).tolist(), strict=True))
+        counts = self._sums[:, 1].astype(np.int64)
+        dense, pairs, chain = self._pair_features(counts)
+        nominal = sums["nominal"] / n if n else 0.0
+        return {
+            "soc": sums["soc"],
+            "makespan": float(self._sums[:, 0].max(initial=0.0)),
+            "robots": n,
+            "actions": int(sums["actions"]),
+            "moves": int(sums["moves"]),
+            "rotations": int(sums["rotations"]),
+            "waits": sums["waits"],
+            "type1_edges": int(sums["actions"]) - int(np.count_nonzero(counts)),
+            "type2_edges_dense": dense,
+            "conflict_pairs": pairs,
+            "critical_path_mean": chain,
+            "nominal_time_mean": nominal,
+            "dependency_delay_mean": chain - nominal,
+        }
+
+    def _pair_features(self, counts: np.ndarray) -> tuple[int, int, float]:
+        """Dense type-2 pairs between robots, conflict pairs and critical_path_mean (s)."""
+        from mapf_gym.adg._kernels import dense_features
+
+        n = len(counts)
+        if int(counts.sum()) == 0:
+            return 0, 0, 0.0
+        start, end, times, dur = (np.concatenate(p) for p in zip(*self._loc, strict=True))
+        robot = np.repeat(np.arange(n, dtype=np.int64), counts)
+        rank, num_ranks = time_ranks(times)
+        grid = self.instance.grid
+        locs = num_locations(grid.width, grid.height)
+        dense, pairs, finish, ok = dense_features(n, locs, num_ranks, robot, start, end, rank, dur)
+        if not ok:
+            raise ADGCycleError("the plan's dependencies have a cycle (critical path unbounded)")
+        last = np.cumsum(counts) - 1
+        robot_finish = np.where(counts > 0, finish[np.maximum(last, 0)], 0.0)
+        return int(dense), int(pairs), float(robot_finish.mean())
+
+
+def warm_up() -> None:
+    """Load the compiled kernel of :class:`IncrementalFeatures` (before a planner's clock).
+
+    The first call in a process reads numba's cache (about a second).
+    """
+    from mapf_gym.adg._kernels import dense_features
+
+    one = np.zeros(1, dtype=np.int64)
+    dense_features(1, 1, 1, one, one, one, one, np.zeros(1))
