@@ -86,6 +86,12 @@ def conflict_pair_count(
             for w in range(words):
                 row[w] |= cur[w]
             k += 1
+    return _symmetric_pairs(rows, n)
+
+
+@numba.njit(cache=True)
+def _symmetric_pairs(rows, n):  # pragma: no cover - compiled
+    """Unordered pairs ``{a, b}`` with bit ``a`` set in row ``b`` or bit ``b`` in row ``a``."""
     count = 0
     for a in range(n):
         for b in range(a + 1, n):
@@ -170,13 +176,7 @@ def dense_features(
                 dense += 1
                 pred[q] = dep[e]
                 rows[j, i // 64] |= np.uint64(1) << np.uint64(i % 64)
-    count = 0
-    for u in range(n):
-        for v in range(u + 1, n):
-            uv = (rows[v, u // 64] >> np.uint64(u % 64)) & np.uint64(1)
-            vu = (rows[u, v // 64] >> np.uint64(v % 64)) & np.uint64(1)
-            if uv | vu:
-                count += 1
+    count = _symmetric_pairs(rows, n)
     finish = np.zeros(a)
     for r in range(num_ranks):
         lo, hi = rptr[r], rptr[r + 1]

@@ -29,28 +29,17 @@ import numpy as np
 
 from mapf_gym.adg.actions import num_locations, plan_actions
 from mapf_gym.adg.build import time_ranks
-from mapf_gym.adg.features import nominal_durations
+from mapf_gym.adg.features import FEATURES, nominal_durations
 from mapf_gym.errors import ADGCycleError, ConfigError
 from mapf_gym.maps.instance import Instance
 from mapf_gym.plan.types import Plan, RobotPath
 from mapf_gym.robot import RobotModel
 
+#: Features of ``ADG.features()`` that need the built graph (not tracked).
+UNTRACKED = ("type2_edges", "dependent_robots", "shared_locations", "critical_path",
+             "critical_path_actions")  # fmt: skip
 #: The features :meth:`IncrementalFeatures.features` returns (keys of ``ADG.features()``).
-TRACKED_FEATURES = (
-    "soc",
-    "makespan",
-    "robots",
-    "actions",
-    "moves",
-    "rotations",
-    "waits",
-    "type1_edges",
-    "type2_edges_dense",
-    "conflict_pairs",
-    "critical_path_mean",
-    "nominal_time_mean",
-    "dependency_delay_mean",
-)
+TRACKED_FEATURES = tuple(f for f in FEATURES if f not in UNTRACKED)
 # per-robot sums, in the order of IncrementalFeatures._sums' columns
 _SUMS = ("soc", "actions", "moves", "rotations", "waits", "nominal")
 
@@ -147,7 +136,7 @@ class IncrementalFeatures:
         counts = self._sums[:, 1].astype(np.int64)
         dense, pairs, chain = self._pair_features(counts)
         nominal = sums["nominal"] / n if n else 0.0
-        return {
+        out = {
             "soc": sums["soc"],
             "makespan": float(self._sums[:, 0].max(initial=0.0)),
             "robots": n,
@@ -162,6 +151,7 @@ class IncrementalFeatures:
             "nominal_time_mean": nominal,
             "dependency_delay_mean": chain - nominal,
         }
+        return {k: out[k] for k in TRACKED_FEATURES}
 
     def _pair_features(self, counts: np.ndarray) -> tuple[int, int, float]:
         """Dense type-2 pairs between robots, conflict pairs and critical_path_mean (s)."""
