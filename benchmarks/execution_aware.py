@@ -23,9 +23,12 @@ the same rows and saved as ``aet_critical_path.json`` (objective ``aet-cp``). Bo
 loaded back (``AETPredictor.load``); ``--predictor FILE --cp-predictor FILE`` skip the
 prelude.
 
-Bounded by default (3 maps x 100/200 robots x 5 scenarios, 10 s per run): about 25 minutes
-on 2 cores. Time limits are wall-clock, so on a shared machine both objectives of an
-instance run one after the other (same load), and the iteration counts are printed.
+Bounded by default (3 maps x 100/200 robots x 5 scenarios, 3 x 10 s of planning and 12
+executions per instance): 15 minutes of planning plus the executions, and the prelude (about
+8 minutes; stored in ``--work``, so a second run with the same folder resumes it). At load
+average 10 on 2 cores the warehouse and random maps alone took 47 minutes. Time limits are
+wall-clock, so on a shared machine the objectives of an instance run one after the other
+(same load), and the iteration counts are printed.
 
 Usage::
 
