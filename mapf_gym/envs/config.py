@@ -15,7 +15,7 @@ from mapf_gym.seeding import check_seed
 from mapf_gym.sim.uncertainty import Uncertainty
 
 #: The action modes (see the env docstrings).
-ACTION_MODES = ("hold", "speed", "velocity")
+ACTION_MODES = ("hold", "speed", "velocity", "order")
 #: Render modes every env offers; ``"human"`` is added when pygame is installed.
 BASE_RENDER_MODES = ("rgb_array", "ansi")
 

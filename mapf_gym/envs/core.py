@@ -18,6 +18,7 @@ from numba import njit
 from mapf_gym.envs.config import EnvConfig
 from mapf_gym.envs.episode import EpisodeSource, load_grid
 from mapf_gym.envs.observations import ObservationLayout, Observer
+from mapf_gym.envs.order import OrderMode
 from mapf_gym.errors import ConfigError
 from mapf_gym.execution.protocol import Executor
 from mapf_gym.execution.runner import collect_result, resolve_robot
@@ -81,6 +82,10 @@ class ExecutionCore:
             float(cfg.max_time if cfg.max_time is not None else 1e6),
         )  # fmt: skip
         self.observer = Observer(self.layout, self.grid, self.robot)
+        self.order: OrderMode | None = None  # the order mode's claims, fields and masks
+        if cfg.action_mode == "order":
+            self.order = OrderMode(self.layout, self.robot)
+            self.layout = self.order.layout
         self.executor: Executor | None = None
         self.instance: Instance | None = None
         self.plan: Plan | None = None
@@ -118,10 +123,15 @@ class ExecutionCore:
         if self.executor is None:
             from mapf_gym.execution.runner import make_executor
 
+            options = dict(cfg.executor_options)
+            if self.order is not None:
+                options = self.order.options(options)
             self.executor = make_executor(
                 plan, inst, self.robot, cfg.uncertainty, self.episode_seed, adg=adg,
-                stall_time=cfg.stall_time, max_time=cfg.max_time, **dict(cfg.executor_options),
+                stall_time=cfg.stall_time, max_time=cfg.max_time, **options,
             )  # fmt: skip
+            if self.order is not None:
+                self.order.check(self.executor)
             self.executor.warm_up()
         else:
             self.executor.load(adg, seed=self.episode_seed)
@@ -145,8 +155,8 @@ class ExecutionCore:
 
         Args:
             mode: the action mode.
-            actions: hold ``[N]`` bool, speed ``[N]`` float64 in [0, 1], or velocity
-                ``[N, 2]`` float64 in [-1, 1] (checked by the caller).
+            actions: hold or order (claims) ``[N]`` bool, speed ``[N]`` float64 in [0, 1],
+                or velocity ``[N, 2]`` float64 in [-1, 1] (checked by the caller).
             live: ``[N]`` bool, robots whose agent is still in the episode (the others
                 keep going on with their ADG in hold and speed modes and stop in velocity).
         """
@@ -160,6 +170,8 @@ class ExecutionCore:
                 if ex.drive(v, w):
                     break
         else:
+            if mode == "order":  # claims first, then the decision's steps (no hold, no slow-down)
+                self.order.apply(ex, actions & live)
             hold = actions if mode == "hold" else None
             scale = actions if mode == "speed" else None
             for _ in range(self.cfg.decision_steps):
@@ -187,8 +199,9 @@ class ExecutionCore:
         self._blocked = blocked
 
     def observe(self) -> np.ndarray:
-        """``[N, size]`` float32 observations now."""
-        return self.observer.observe(self.executor, self.goals, self._waiting, self._num_actions)
+        """``[N, size]`` float32 observations now (with the order fields in ``order`` mode)."""
+        obs = self.observer.observe(self.executor, self.goals, self._waiting, self._num_actions)
+        return obs if self.order is None else self.order.observe(self.executor, obs)
 
     @property
     def truncation(self) -> str | None:

@@ -8,6 +8,7 @@ from pettingzoo.utils import parallel_to_aec, wrappers
 from pettingzoo.utils.env import AECEnv
 
 from mapf_gym.envs.parallel import MAPFExecParallelEnv
+from mapf_gym.envs.spaces import DISCRETE_MODES
 
 
 def parallel_env(**kwargs: Any) -> MAPFExecParallelEnv:
@@ -23,7 +24,7 @@ def raw_env(**kwargs: Any) -> AECEnv:
 def env(**kwargs: Any) -> AECEnv:
     """:func:`raw_env` with PettingZoo's order-enforcing and bounds-checking wrappers."""
     aec = raw_env(**kwargs)
-    discrete = kwargs.get("action_mode", "hold") == "hold"
+    discrete = kwargs.get("action_mode", "hold") in DISCRETE_MODES
     aec = (
         wrappers.AssertOutOfBoundsWrapper(aec) if discrete else wrappers.ClipOutOfBoundsWrapper(aec)
     )

@@ -29,7 +29,9 @@ class MAPFExecEnv(CoreViews, gymnasium.Env):
     By ``action_mode``: ``"hold"``: ``MultiDiscrete([2] * N)`` (1 = hold robot i);
     ``"speed"``: ``Box(0, 1, (N,), float32)``; ``"velocity"``: ``Box(-1, 1, (N, 2),
     float32)`` (forward speed ``max(a0, 0) * max_speed``, turn rate ``a1 *
-    max_angular_speed``).
+    max_angular_speed``); ``"order"``: ``MultiDiscrete([2] * N)`` (1 = robot i claims the
+    undecided pass it waits to enter; ``info["action_mask"]`` and :meth:`action_masks` give
+    the legal actions, flat ``[2 N]``).
 
     ## Observation Space
 
@@ -94,8 +96,26 @@ class MAPFExecEnv(CoreViews, gymnasium.Env):
         super().reset(seed=seed)
         infos = self.core.reset(self.np_random, options)
         info = {k: v for k, v in infos[0].items() if k != "robot"}
+        obs = self.core.observe()
+        if self.core.order is not None:
+            info["action_mask"] = self.action_masks().astype(np.int8)
         self._renderer.after_step(self.core)
-        return self.core.observe(), info
+        return obs, info
+
+    def action_masks(self) -> np.ndarray:
+        """The legal actions in ``order`` mode, flat bool ``[2 N]``.
+
+        Robot i's yield is entry ``2 i``, its claim ``2 i + 1``, as sb3-contrib's
+        ``MaskablePPO`` reads a ``MultiDiscrete`` mask.
+
+        Raises:
+            ConfigError: in the other action modes (every action is legal there).
+        """
+        if self.core.order is None:
+            from mapf_gym.errors import ConfigError
+
+            raise ConfigError("action masks exist in action_mode 'order' only")
+        return self.core.order.mask.reshape(-1).astype(bool)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """One decision for all robots (``decision_steps`` control steps)."""
@@ -111,5 +131,7 @@ class MAPFExecEnv(CoreViews, gymnasium.Env):
             ends = core.end_infos()
             info = {k: v for k, v in ends[0].items() if k != "finish_time"}
             info["finish_times"] = core.executor.finish_times  # nan: unfinished
+        if core.order is not None:
+            info["action_mask"] = self.action_masks().astype(np.int8)
         self._renderer.after_step(core)
         return obs, float(rewards.sum()), terminated, truncated, info

@@ -39,6 +39,10 @@ class MAPFExecParallelEnv(CoreViews, ParallelEnv):
     - ``"speed"``: ``Box(0, 1, (1,), float32)``: scale of the commanded speeds.
     - ``"velocity"``: ``Box(-1, 1, (2,), float32)``: forward speed ``max(a0, 0) *
       max_speed`` (robots never reverse) and turn rate ``a1 * max_angular_speed``.
+    - ``"order"``: ``Discrete(2)``: 1 = claim the undecided pass the robot waits to enter
+      (go first), 0 = yield (leave it to the BTPG rule); illegal claims are no-ops. The
+      legal actions are ``infos[agent]["action_mask"]`` (int8 ``(yield, claim)``) and the
+      ``action_mask`` field of the observation (see :mod:`mapf_gym.envs.order`).
 
     ## Observation Space
 
@@ -47,8 +51,9 @@ class MAPFExecParallelEnv(CoreViews, ParallelEnv):
     goal relative in the robot's frame (cells), progress, ADG status (released, pending
     dependencies, seconds waiting), finished flag, the ``K`` nearest robots within
     ``neighbour_radius`` (present, relative position in cells, relative velocity), and a
-    ``(2P + 1)^2`` occupancy patch (1 = blocked). ``env.observation_layout.describe()``
-    lists the slices; the README has the table.
+    ``(2P + 1)^2`` occupancy patch (1 = blocked); in ``order`` mode followed by the action
+    mask and the pass faced (see :mod:`mapf_gym.envs.order`).
+    ``env.observation_layout.describe()`` lists the slices; the README has the table.
 
     ## Rewards
 
@@ -145,6 +150,8 @@ class MAPFExecParallelEnv(CoreViews, ParallelEnv):
         self.agents = list(self.possible_agents)
         self._live = np.ones(self.core.num_robots, dtype=bool)
         obs = self.core.observe()
+        if self.core.order is not None:
+            self.core.order.add_masks(infos)
         self._renderer.after_step(self.core)
         return dict(zip(self.agents, obs)), dict(zip(self.agents, infos))
 
@@ -178,6 +185,8 @@ class MAPFExecParallelEnv(CoreViews, ParallelEnv):
             self.agents = []
         elif self.cfg.remove_finished:
             self._remove_finished(term, infos, idx)
+        if core.order is not None:
+            core.order.add_masks(infos, idx)
         self._renderer.after_step(core)
         return out_obs, out_rew, term, truncs, infos
 

@@ -39,7 +39,8 @@ class ADGPolicy:
 
     In the ``hold`` and ``speed`` modes this is exactly the executor's own behaviour, so an
     episode run with it gives bit for bit the AET of :func:`~mapf_gym.execution.execute`
-    for the same plan, uncertainty and seed. In ``velocity`` mode it sends the commands of
+    for the same plan, uncertainty and seed; in ``order`` mode it always yields, which is
+    exactly the ``btpg`` executor. In ``velocity`` mode it sends the commands of
     a motion controller mirroring the executor's (an approximation: the executor's speed
     ceilings are not applied, and actions are float32).
 
@@ -57,7 +58,7 @@ class ADGPolicy:
     def __call__(self, observations: Any) -> Any:
         """The actions for these observations (dict for the parallel env, else an array)."""
         n = self.core.num_robots
-        if self.mode == "hold":
+        if self.mode in ("hold", "order"):  # go on / yield: the executor's own rule
             acts = np.zeros(n, dtype=np.int64)
         elif self.mode == "speed":
             acts = np.ones((n, 1), dtype=np.float32)
@@ -99,7 +100,7 @@ class RandomPolicy:
     def __call__(self, observations: Any) -> Any:
         """Random actions for these observations."""
         n, rng = self.core.num_robots, self.rng
-        if self.mode == "hold":
+        if self.mode in ("hold", "order"):
             acts: np.ndarray = rng.integers(0, 2, size=n)
         elif self.mode == "speed":
             acts = rng.random((n, 1), dtype=np.float32)

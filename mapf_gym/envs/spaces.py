@@ -12,6 +12,9 @@ from gymnasium import spaces
 from mapf_gym.envs.config import BASE_RENDER_MODES
 from mapf_gym.errors import ConfigError
 
+#: The action modes with ``Discrete(2)`` actions per robot (hold: 1 = hold; order: 1 = claim).
+DISCRETE_MODES = ("hold", "order")
+
 
 def render_modes() -> list[str]:
     """``rgb_array``, ``ansi``, and ``human`` when pygame is installed."""
@@ -28,7 +31,7 @@ def check_render_mode(mode: str | None, modes: Sequence[str]) -> str | None:
 
 def agent_action_space(mode: str) -> spaces.Space:
     """One robot's action space: Discrete(2), Box([0, 1]) or Box([-1, 1]^2)."""
-    if mode == "hold":
+    if mode in DISCRETE_MODES:
         return spaces.Discrete(2)
     if mode == "speed":
         return spaces.Box(0.0, 1.0, shape=(1,), dtype=np.float32)
@@ -37,7 +40,7 @@ def agent_action_space(mode: str) -> spaces.Space:
 
 def joint_action_space(mode: str, n: int) -> spaces.Space:
     """All robots' action space: MultiDiscrete([2] * N), Box([0, 1]^N) or Box([-1, 1]^(N, 2))."""
-    if mode == "hold":
+    if mode in DISCRETE_MODES:
         return spaces.MultiDiscrete(np.full(n, 2, dtype=np.int64))
     if mode == "speed":
         return spaces.Box(0.0, 1.0, shape=(n,), dtype=np.float32)
@@ -47,21 +50,21 @@ def joint_action_space(mode: str, n: int) -> spaces.Space:
 def to_array(mode: str, actions: Any, n: int) -> np.ndarray:
     """Actions of the N robots (a sequence or array) as the core's checked array.
 
-    Returns hold ``[N]`` bool, speed ``[N]`` float64 in [0, 1], velocity ``[N, 2]`` float64
-    in [-1, 1].
+    Returns hold and order ``[N]`` bool, speed ``[N]`` float64 in [0, 1], velocity ``[N, 2]``
+    float64 in [-1, 1].
 
     Raises:
         ConfigError: on a wrong shape, a value outside the space, or a ``nan``.
     """
     arr = np.asarray(actions)
-    if mode == "hold":
+    if mode in DISCRETE_MODES:
         arr = arr.reshape(-1) if arr.size == n else arr
         if (
             arr.shape != (n,)
             or arr.dtype.kind not in "biu"
             or (n and not 0 <= arr.min() <= arr.max() <= 1)
         ):
-            raise ConfigError(f"hold actions must be {n} values in {{0, 1}}, got {actions!r}")
+            raise ConfigError(f"{mode} actions must be {n} values in {{0, 1}}, got {actions!r}")
         return arr.astype(bool)
     shape = (n,) if mode == "speed" else (n, 2)
     try:
@@ -79,9 +82,9 @@ def gather(actions: Mapping[str, Any], agents: Sequence[str], live: Sequence[str
     missing = [a for a in live if a not in actions]
     if missing:
         raise ConfigError(f"no action for agent(s) {missing[:5]} (every live agent must act)")
-    idle = {"hold": 0, "speed": 1.0, "velocity": (0.0, 0.0)}[mode]
+    idle = {"hold": 0, "speed": 1.0, "velocity": (0.0, 0.0), "order": 0}[mode]
     if len(live) == len(agents):
-        if mode == "hold":
+        if mode in DISCRETE_MODES:
             try:
                 return np.fromiter(map(actions.__getitem__, agents), np.int64, len(agents))
             except (TypeError, ValueError):

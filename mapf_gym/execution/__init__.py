@@ -4,13 +4,15 @@
 makespan, finish times, status, contacts, minimum separation, ADG features). For control
 step by step (environments, learned policies) use :class:`ADGExecutor` directly, e.g. via
 :func:`make_executor`; ``executor="btpg"`` / ``"stpg"`` choose the executors that switch
-passing orders (:mod:`mapf_gym.execution.passing`, by name through
-:mod:`mapf_gym.execution.registry`). Every executor implements the :class:`Executor` protocol
+passing orders (:mod:`mapf_gym.execution.passing`), ``"claim"`` the one that takes a policy's
+claims (:mod:`mapf_gym.execution.claims`), by name through
+:mod:`mapf_gym.execution.registry`. Every executor implements the :class:`Executor` protocol
 (:mod:`mapf_gym.execution.protocol`), which is all :func:`run_executor`, the environments
 and their policies rely on. An execution :class:`Profile` (``profile="ideal"`` or
 ``"testbed"``, :mod:`mapf_gym.execution.profile`) chooses how ideally robots execute.
 """
 
+from mapf_gym.execution.claims import ClaimExecutor
 from mapf_gym.execution.executor import ADGExecutor
 from mapf_gym.execution.passing import BTPGExecutor, STPGExecutor
 from mapf_gym.execution.profile import IDEAL, PROFILES, TESTBED, Profile
@@ -31,6 +33,7 @@ __all__ = [
     "DEFAULT_ROBOT",
     "ADGExecutor",
     "BTPGExecutor",
+    "ClaimExecutor",
     "ActionGraph",
     "Controller",
     "ExecutionResult",

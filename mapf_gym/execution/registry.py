@@ -9,10 +9,12 @@ factory with the signature of :class:`~mapf_gym.execution.ADGExecutor`'s constru
   first come, first served (Su, Veerapaneni and Li, AAAI 2024).
 * ``stpg``: :class:`~mapf_gym.execution.passing.STPGExecutor`, passing orders re-optimised
   online when delays are observed (switchable TPG, after Berndt et al. 2023).
+* ``claim``: :class:`~mapf_gym.execution.claims.ClaimExecutor`, ``btpg`` whose undecided
+  passes a policy may claim (the environments' ``order`` action mode).
 
 >>> from mapf_gym.execution.registry import available_executors
 >>> available_executors()
-['adg', 'btpg', 'stpg']
+['adg', 'btpg', 'claim', 'stpg']
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ _BUILTIN = {
     "adg": ("mapf_gym.execution.executor", "ADGExecutor"),
     "btpg": ("mapf_gym.execution.passing", "BTPGExecutor"),
     "stpg": ("mapf_gym.execution.passing", "STPGExecutor"),
+    "claim": ("mapf_gym.execution.claims", "ClaimExecutor"),
 }
 
 

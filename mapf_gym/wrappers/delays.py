@@ -49,6 +49,11 @@ class DelayInjection(BaseParallelWrapper):
         self.probability, self.duration = float(probability), duration
         self._rng = np_random(seed)
         self._mode = env.unwrapped.cfg.action_mode
+        if self._mode not in _STOP:
+            raise ConfigError(
+                f"DelayInjection cannot hold robots in action_mode {self._mode!r} (modes: "
+                f"{', '.join(_STOP)}); use uncertainty=RandomDelay(...) there"
+            )
         self._left: dict[str, int] = {}
 
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:

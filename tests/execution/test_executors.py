@@ -25,7 +25,7 @@ EXECUTORS = ("adg", "btpg", "stpg")
 
 
 def test_registry_names_and_errors():
-    assert available_executors() == list(EXECUTORS)
+    assert available_executors() == sorted([*EXECUTORS, "claim"])  # claim: test_claims.py
     assert get_executor("btpg") is BTPGExecutor and get_executor("stpg") is STPGExecutor
     with pytest.raises(ConfigError, match="unknown executor 'nope'; available: adg, btpg"):
         get_executor("nope")
