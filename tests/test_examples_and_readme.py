@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import math
 import re
 from pathlib import Path
 
@@ -76,3 +77,16 @@ def test_train_executor_example_quick_improves_the_return(tmp_path):
     assert out["png"].stat().st_size > 0
     table = out["table"]
     assert table["ADGPolicy"]["completed"] == 1.0 and table["ADGPolicy"]["contacts"] == 0
+
+
+@pytest.mark.slow
+def test_train_switcher_example_quick_compares_with_every_executor():
+    """The quick form, shortened: PPO and adg/btpg/stpg on unseen seeds, all safe and finite."""
+    out = _load("train_switcher_sb3").main(["--quick", "--steps", "2048", "--episodes", "2"])
+    table = out["table"]
+    assert list(table) == ["PPO switcher", "adg", "btpg", "stpg"]
+    for name, row in table.items():
+        assert row["completed"] == 1.0 and row["contacts"] == 0, name
+        assert 0 < row["aet"] < math.inf, name
+    steps = [s for s, _ in out["curve"]]
+    assert len(steps) == 3 and steps[0] == 0 < steps[1] < steps[2]  # two chunks of PPO
