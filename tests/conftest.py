@@ -40,3 +40,27 @@ def movingai(shared: Path) -> Path:
 def smart_plans(shared: Path) -> Path:
     """Path of ../shared/smart-plans."""
     return shared / "smart-plans"
+
+
+@pytest.fixture(scope="session")
+def smart_plan(shared: Path):
+    """Loader of one ``smart-plans`` file: ``smart_plan(name) -> (plan, instance)``.
+
+    The instance is the first ``<agents>`` robots of ``<map>-random-1.scen``; a file that
+    is not in the shared data skips the test.
+    """
+    import re
+
+    from mapf_gym.maps import load_instance
+    from mapf_gym.plan.io import read_plan
+
+    def load(name: str):
+        if not (shared / "smart-plans" / name).exists():
+            pytest.skip(f"{name} is not in the shared data")
+        m = re.match(r"(?P<map>.+)-random-1-(?P<agents>\d+)\.paths\.txt$", name)
+        mv = shared / "movingai"
+        scen = mv / "scens" / f"{m['map']}-random-1.scen"
+        inst = load_instance(mv / "maps" / f"{m['map']}.map", scen, int(m["agents"]))
+        return read_plan(shared / "smart-plans" / name), inst
+
+    return load

@@ -74,6 +74,18 @@ def load_smart(shared_dir: Path, name: str):
     return read_plan(shared_dir / "smart-plans" / name), inst
 
 
+def dependency_graph(adg, orders, edge_on):
+    """The networkx graph of ``orders`` under ``edge_on`` (type-1 chains, flagged entries)."""
+    import networkx as nx
+
+    g = nx.DiGraph()
+    g.add_nodes_from(range(adg.num_actions))
+    same = np.flatnonzero(adg.robot[1:] == adg.robot[:-1])
+    g.add_edges_from(zip(same.tolist(), (same + 1).tolist()))
+    g.add_edges_from(zip(orders.edge_src[edge_on].tolist(), orders.type2_dst[edge_on].tolist()))
+    return g
+
+
 @pytest.fixture(scope="session")
 def brute():
     """The brute-force helpers."""
@@ -85,4 +97,5 @@ def brute():
     b.dense_pairs = dense_pairs
     b.check = check_against_dense
     b.load_smart = load_smart
+    b.graph = dependency_graph
     return b

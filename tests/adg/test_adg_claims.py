@@ -81,16 +81,7 @@ def test_a_fixed_pair_is_flipped_by_the_second_robots_claim(small):
     assert tr.pair_state[p] == ps.side[r] and tr.settled(p) and tr.released_end[r] > gate
 
 
-def _graph(adg, orders, edge_on):
-    g = nx.DiGraph()
-    g.add_nodes_from(range(adg.num_actions))
-    same = np.flatnonzero(adg.robot[1:] == adg.robot[:-1])
-    g.add_edges_from(zip(same.tolist(), (same + 1).tolist()))
-    g.add_edges_from(zip(orders.edge_src[edge_on].tolist(), orders.type2_dst[edge_on].tolist()))
-    return g
-
-
-def _orientations_acyclic(adg, tr, rng):
+def _orientations_acyclic(graph, adg, tr, rng):
     """Every open pair oriented at random (three draws), the others as they are: a DAG."""
     o = tr.orders
     opened = np.flatnonzero(tr.pair_state == PairState.OPEN)
@@ -100,7 +91,7 @@ def _orientations_acyclic(adg, tr, rng):
         fwd = np.setdiff1d(opened, back)
         on[o.pair_edge[back, 0]] = False
         on[o.pair_edge[fwd, 1]] = False
-        if not nx.is_directed_acyclic_graph(_graph(adg, o, on)):
+        if not nx.is_directed_acyclic_graph(graph(adg, o, on)):
             return False
     return True
 
@@ -116,7 +107,7 @@ def _orientations_acyclic(adg, tr, rng):
     ),
     look=st.sampled_from([(0, 0), (3, 0), None]),  # open pairs, or every pair fixed
 )
-def test_any_claims_keep_the_graph_acyclic_and_each_robots_order(small, ops, look):
+def test_any_claims_keep_the_graph_acyclic_and_each_robots_order(small, brute, ops, look):
     """Any sequence of claims, legal or not, interleaved with deliveries, stays safe."""
     adg = small
     tr = _tracker(adg, look)
@@ -131,7 +122,7 @@ def test_any_claims_keep_the_graph_acyclic_and_each_robots_order(small, ops, loo
         if not claimed.any():  # illegal claims are no-ops
             assert np.array_equal(state[0], tr.pair_state)
             assert np.array_equal(state[1], tr.edge_flags())
-        assert _orientations_acyclic(adg, tr, rng)
+        assert _orientations_acyclic(brute.graph, adg, tr, rng)
         nxt = adg.offsets[:-1] + tr.next_action
         ready = np.flatnonzero(tr.frontier > tr.next_action)
         tr.deliver(nxt[ready[:batch]])

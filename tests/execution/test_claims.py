@@ -2,18 +2,13 @@
 
 from __future__ import annotations
 
-import re
-
 import numpy as np
 import pytest
 
 from mapf_gym.errors import ConfigError
 from mapf_gym.execution import ClaimExecutor, execute, get_executor, make_executor
-from mapf_gym.maps import load_instance
-from mapf_gym.plan.io import read_plan
 from mapf_gym.sim import CommunicationLatency, RandomDelay, SpeedNoise
 
-NAME = re.compile(r"(?P<map>.+)-random-1-(?P<agents>\d+)\.paths\.txt$")
 #: Small third-party plans of ../shared/smart-plans (see its README).
 SMALL = [
     "empty-32-32-random-1-20.paths.txt",
@@ -23,21 +18,9 @@ SMALL = [
 ]
 
 
-def _load(shared, name):
-    if not (shared / "smart-plans" / name).exists():
-        pytest.skip(f"{name} is not in the shared data")
-    m = NAME.match(name)
-    mv = shared / "movingai"
-    inst = load_instance(
-        mv / "maps" / f"{m['map']}.map", mv / "scens" / f"{m['map']}-random-1.scen",
-        int(m["agents"]),
-    )  # fmt: skip
-    return read_plan(shared / "smart-plans" / name), inst
-
-
-def test_registered_and_without_claims_it_is_btpg_bit_for_bit(shared):
+def test_registered_and_without_claims_it_is_btpg_bit_for_bit(smart_plan):
     assert get_executor("claim") is ClaimExecutor
-    plan, inst = _load(shared, SMALL[0])
+    plan, inst = smart_plan(SMALL[0])
     unc = RandomDelay(0.05, 5.0) + SpeedNoise(0.1) + CommunicationLatency(0.3, 0.2)
     for options in ({}, {"lookahead": 0}):
         kw = {"uncertainty": unc, "seed": 2, "executor_options": options}
@@ -46,8 +29,8 @@ def test_registered_and_without_claims_it_is_btpg_bit_for_bit(shared):
         assert got.finish_times.tobytes() == ref.finish_times.tobytes() and got.steps == ref.steps
 
 
-def test_claims_are_checked_and_counted(shared):
-    plan, inst = _load(shared, SMALL[0])
+def test_claims_are_checked_and_counted(smart_plan):
+    plan, inst = smart_plan(SMALL[0])
     ex = make_executor(plan, inst, seed=0, executor="claim", executor_options={"lookahead": 0})
     with pytest.raises(ConfigError, match="claims must have shape"):
         ex.claim(np.ones(3, dtype=bool))
@@ -61,9 +44,9 @@ def test_claims_are_checked_and_counted(shared):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", SMALL)
-def test_random_claims_under_random_delays_are_safe(shared, name):
+def test_random_claims_under_random_delays_are_safe(smart_plan, name):
     """Random claims every step, random delays, two seeds: no contact, deadlock or stall."""
-    plan, inst = _load(shared, name)
+    plan, inst = smart_plan(name)
     for seed in (0, 1):
         ex = make_executor(plan, inst, uncertainty=RandomDelay(0.05, 5.0), seed=seed,
                            executor="claim")  # fmt: skip
