@@ -4,7 +4,9 @@
     python examples/train_switcher_sb3.py --steps 200000
 
 One PPO policy acts for every robot (SuperSuit parameter sharing through
-``mapf_gym.wrappers.sb3_vec_env``) on small random instances under random delays. In the
+``mapf_gym.wrappers.sb3_vec_env``) on small random instances under random delays, each
+robot rewarded with the team's mean reward (``--reward team``, the default: its return
+is ``-AET``) or its own (``--reward own``). In the
 ``order`` action mode a robot waiting to enter a location whose pass is still undecided
 chooses to claim it now (1) or to yield (0, leaving it to the BTPG rule); the action mask
 is part of its observation and illegal claims are no-ops, so the policy can never make
@@ -26,7 +28,7 @@ import numpy as np
 from mapf_gym.envs import MAPFExecParallelEnv
 from mapf_gym.execution import execute
 from mapf_gym.sim import RandomDelay
-from mapf_gym.wrappers import sb3_vec_env
+from mapf_gym.wrappers import TeamReward, sb3_vec_env
 
 #: Small instances with heavy random delays (robots stopped about 20 % of the time).
 ENV = {"map": "empty-16-16", "num_robots": 16, "decision_steps": 5, "action_mode": "order"}
@@ -95,8 +97,13 @@ def summarise(runs: list[dict]) -> dict[str, float]:
     }
 
 
-def train(steps: int, chunks: int, seeds: list[int], seed: int = 0) -> tuple:
-    """PPO for ``steps`` robot-decisions in ``chunks``; the model, normaliser and AET curve."""
+def train(steps: int, chunks: int, seeds: list[int], seed: int = 0, team: bool = True) -> tuple:
+    """PPO for ``steps`` robot-decisions in ``chunks``; the model, normaliser and AET curve.
+
+    ``team``: every robot is rewarded with the team's mean reward (:class:`TeamReward`,
+    whose return is ``-AET``), else with its own (its own finish time): a claim delays
+    the other robot, which only the team reward charges to the claimant.
+    """
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.logger import Logger
@@ -105,7 +112,9 @@ def train(steps: int, chunks: int, seeds: list[int], seed: int = 0) -> tuple:
 
     torch.set_num_threads(1)
     set_random_seed(seed)  # PPO(seed=) would call VecEnv.seed, which SuperSuit lacks
-    venv = VecNormalize(sb3_vec_env(2, **ENV, uncertainty=RandomDelay(*DELAY)), gamma=0.99)
+    wrapper = TeamReward if team else None
+    vec = sb3_vec_env(2, wrapper=wrapper, **ENV, uncertainty=RandomDelay(*DELAY))
+    venv = VecNormalize(vec, gamma=0.99)
     model = PPO(
         "MlpPolicy", venv, n_steps=64, batch_size=256, learning_rate=1e-3, gamma=0.99,
         ent_coef=0.01, verbose=0, device="cpu",
@@ -150,6 +159,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--chunks", type=int, default=10, help="evaluations during training")
     parser.add_argument("--episodes", type=int, default=10, help="evaluation episodes")
     parser.add_argument("--seed", type=int, default=0, help="training seed")
+    parser.add_argument(
+        "--reward", choices=["team", "own"], default="team", help="each robot's reward"
+    )
     args = parser.parse_args(argv)
     steps, chunks, episodes = args.steps, args.chunks, args.episodes
     if args.quick:
@@ -157,7 +169,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     val_seeds = list(range(100, 100 + episodes))  # learning-curve episodes
     test_seeds = list(range(10_000, 10_000 + episodes))  # unseen: never trained or tracked on
     started = time.perf_counter()
-    model, normalise, curve = train(steps, chunks, val_seeds, args.seed)
+    model, normalise, curve = train(steps, chunks, val_seeds, args.seed, args.reward == "team")
     table = evaluate(model, normalise, test_seeds)
     print_table(table)
     print("learning curve (steps, PPO AET s):", ", ".join(f"({s}, {a:.2f})" for s, a in curve))

@@ -2,12 +2,22 @@
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 from mapf_gym.errors import DependencyNotInstalled
 
+if TYPE_CHECKING:  # pragma: no cover
+    from pettingzoo import ParallelEnv
 
-def sb3_vec_env(num_envs: int = 1, *, num_cpus: int = 0, **env_kwargs: Any) -> Any:
+
+def sb3_vec_env(
+    num_envs: int = 1,
+    *,
+    num_cpus: int = 0,
+    wrapper: Callable[[ParallelEnv], ParallelEnv] | None = None,
+    **env_kwargs: Any,
+) -> Any:
     """An SB3 ``VecEnv`` with one sub-environment per robot of ``num_envs`` parallel envs.
 
     SuperSuit's ``pettingzoo_env_to_vec_env_v1`` turns a
@@ -20,6 +30,8 @@ def sb3_vec_env(num_envs: int = 1, *, num_cpus: int = 0, **env_kwargs: Any) -> A
     Args:
         num_envs: copies of the env (each seeded differently by SuperSuit).
         num_cpus: processes for the copies (0: all in this process).
+        wrapper: applied to each parallel env before it is vectorised (e.g.
+            :class:`~mapf_gym.wrappers.TeamReward`); ``None``: the env as it is.
         **env_kwargs: keyword arguments of :class:`~mapf_gym.envs.MAPFExecParallelEnv`.
 
     Raises:
@@ -41,6 +53,7 @@ def sb3_vec_env(num_envs: int = 1, *, num_cpus: int = 0, **env_kwargs: Any) -> A
         from mapf_gym.errors import ConfigError
 
         raise ConfigError("parameter sharing needs a fixed set of agents: remove_finished=False")
-    vec = ss.pettingzoo_env_to_vec_env_v1(MAPFExecParallelEnv(**env_kwargs))
+    env = MAPFExecParallelEnv(**env_kwargs)
+    vec = ss.pettingzoo_env_to_vec_env_v1(env if wrapper is None else wrapper(env))
     vec = ss.concat_vec_envs_v1(vec, num_envs, num_cpus=num_cpus, base_class="stable_baselines3")
     return VecMonitor(vec)

@@ -65,3 +65,16 @@ def test_sb3_vec_env_shares_one_policy_over_every_robot():
     venv.close()
     with pytest.raises(ConfigError, match="fixed set of agents"):
         sb3_vec_env(map="empty", remove_finished=True)
+
+
+def test_sb3_vec_env_with_team_reward_in_order_mode():
+    """Every robot of one env gets the same (mean) reward; order-mode actions are claims."""
+    from mapf_gym.wrappers import TeamReward
+
+    venv = sb3_vec_env(1, map="empty", num_robots=4, action_mode="order", wrapper=TeamReward)
+    obs = venv.reset()
+    assert obs.shape == (4, 68)
+    for _ in range(5):
+        obs, rew, done, infos = venv.step(np.ones(4, dtype=np.int64))
+        assert np.allclose(rew, rew[0]) and rew[0] < 0
+    venv.close()
