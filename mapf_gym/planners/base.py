@@ -16,8 +16,9 @@ each improvement; the last yielded/returned is the result). Register it with
             ...
             return self.result("solved", timer, model, seed, paths=paths, instance=instance)
 
-:meth:`Planner.prepare` is the shared prologue: it builds the model's single-agent solver and
-returns the early result (``infeasible`` / ``timeout``) when some goal cannot be reached.
+:meth:`Planner.prepare` is the shared prologue: it builds the model's single-agent solver (on
+grid models with the planner's :attr:`Planner.low_level`: space-time A*, SIPP or ``"auto"``)
+and returns the early result (``infeasible`` / ``timeout``) when some goal cannot be reached.
 """
 
 from __future__ import annotations
@@ -32,8 +33,9 @@ from typing import Any, ClassVar
 from mapf_gym.errors import ConfigError
 from mapf_gym.maps.instance import Instance
 from mapf_gym.plan.types import Plan
+from mapf_gym.planners.grid_sipp import check_low_level
 from mapf_gym.planners.models import MAPFModel, resolve_model
-from mapf_gym.planners.search import SingleAgentSolver
+from mapf_gym.planners.search import GridSolver, SingleAgentSolver
 from mapf_gym.seeding import check_seed
 
 #: ``solved``: a plan was found. ``timeout``: the time limit ran out first. ``infeasible``:
@@ -133,6 +135,9 @@ class Planner(ABC):  # noqa: B024 - hooks have defaults; subclasses override one
 
     name: ClassVar[str] = ""
     anytime: ClassVar[bool] = False
+    #: Grid low level (:data:`~mapf_gym.planners.search.LOW_LEVELS`) that :meth:`prepare`
+    #: sets on grid solvers; planners taking a ``low_level`` option set it per instance.
+    low_level: str = "auto"
 
     # ---------------------------------------------------------------- public
     def solve(
@@ -212,6 +217,12 @@ class Planner(ABC):  # noqa: B024 - hooks have defaults; subclasses override one
         before every robot was checked; ``None`` means every goal is reachable alone.
         """
         solver = model.solver(instance)
+        if isinstance(solver, GridSolver):
+            solver.low_level = check_low_level(self.low_level)
+        elif self.low_level != "auto":
+            raise ConfigError(
+                f"low_level {self.low_level!r} needs a grid model, not {model.name!r}"
+            )
         for i in range(instance.num_robots):
             if i % 16 == 0 and timer.expired():
                 return solver, self.result("timeout", timer, model, seed, stats=solver.stats())

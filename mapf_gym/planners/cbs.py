@@ -35,6 +35,7 @@ from mapf_gym.maps.instance import Instance
 from mapf_gym.planners.base import Planner, PlanResult, Timer
 from mapf_gym.planners.cbs_core import CBSSearch, LowLevel, Node
 from mapf_gym.planners.constraints import GridPath
+from mapf_gym.planners.grid_sipp import check_low_level
 from mapf_gym.planners.models import GridModel, MAPFModel
 from mapf_gym.planners.registry import register
 from mapf_gym.planners.search import FOUND, INFEASIBLE, GridSolver
@@ -107,6 +108,8 @@ class CBS(Planner):
         target: target reasoning (split target conflicts on the parked robot's arrival).
         corridor: corridor reasoning (split head-on conflicts in corridors on exit times).
         rectangle: rectangle reasoning (split crossing Manhattan paths on two barriers).
+        low_level: grid low level: ``"auto"`` (default: the faster per call), ``"astar"``
+            (space-time A*) or ``"sipp"`` (safe intervals); same optimal costs.
     """
 
     anytime = False
@@ -121,7 +124,9 @@ class CBS(Planner):
         target: bool = True,
         corridor: bool = True,
         rectangle: bool = True,
+        low_level: str = "auto",
     ):
+        self.low_level = check_low_level(low_level)
         if heuristic not in HEURISTICS:
             raise ConfigError(f"unknown CBS heuristic {heuristic!r}; expected one of {HEURISTICS}")
         if pair_node_limit < 1:

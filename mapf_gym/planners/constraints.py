@@ -38,6 +38,7 @@ from mapf_gym.maps.grid import GridMap
 
 #: "Never" for park times.
 NEVER = np.int64(2**40)
+_NONE = np.zeros(0, np.int64)
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,8 +77,11 @@ class GridPath:
 
 
 @nb.njit(cache=True)
-def _apply_path(occ, edge, cells, width, k, sign, with_last):
-    """Add ``sign`` to the inflated cell windows and reverse-move entries of one path."""
+def _apply_path(occ, edge, cells, width, k, sign, with_last, first_t, last_t):
+    """Add ``sign`` to the inflated cell windows and reverse-move entries of one path.
+
+    ``first_t`` / ``last_t`` (per cell) widen to cover every window added.
+    """
     n = cells.shape[0]
     horizon = occ.shape[0]
     last = n if with_last else n - 1
@@ -87,6 +91,9 @@ def _apply_path(occ, edge, cells, width, k, sign, with_last):
         hi = t + k + 1 if t + k + 1 < horizon else horizon
         for tt in range(lo, hi):
             occ[tt, c] += sign
+        if sign > 0:
+            first_t[c] = min(first_t[c], lo)
+            last_t[c] = max(last_t[c], hi - 1)
     for t in range(n - 1):
         a = cells[t]
         b = cells[t + 1]
@@ -130,6 +137,10 @@ class _Layer:
         self.park_from = np.full(num_cells, NEVER, dtype=np.int64)
         self.parks: dict[int, dict[int, int]] = {}  # cell -> park time -> count
         self.used = 0  # one past the latest time with a nonzero occ/edge entry ever
+        # per cell, bounds on the times its occ entries were ever nonzero (only widen; the
+        # searches scan a cell's column between them instead of over the whole horizon)
+        self.first_t = np.full(num_cells, NEVER, dtype=np.int64)
+        self.last_t = np.full(num_cells, -1, dtype=np.int64)
 
     def grow(self, horizon: int) -> None:
         old = self.occ.shape[0]
@@ -203,7 +214,8 @@ class ConstraintTable:
         need = len(cells) + self.k + 1
         if need > layer.occ.shape[0]:
             layer.grow(need)
-        _apply_path(layer.occ, layer.edge, cells, self.width, self.k, sign, not park)
+        _apply_path(layer.occ, layer.edge, cells, self.width, self.k, sign, not park,
+                    layer.first_t, layer.last_t)  # fmt: skip
         if need > layer.used:
             layer.used = need
         if park:
@@ -236,6 +248,9 @@ class ConstraintTable:
             raise ValueError(f"bad vertex constraint time range [{t}, {t_end}]")
         self.hard.grow(t_end + 2)
         self.hard.occ[t : t_end + 1, cell] += sign
+        if sign > 0:
+            self.hard.first_t[cell] = min(self.hard.first_t[cell], t)
+            self.hard.last_t[cell] = max(self.hard.last_t[cell], t_end)
         self.hard.used = max(self.hard.used, t_end + 2)
 
     def remove_vertex(self, cell: int, t: int, t_end: int | None = None) -> None:
@@ -297,8 +312,9 @@ class ConstraintTable:
         """
         if self.hard.park_from[cell] < NEVER:
             return int(NEVER)
-        col = np.flatnonzero(self.hard.occ[: self.hard.used, cell])
-        return max(int(col[-1]) if len(col) else -1, self.finish_after)
+        lo, hi = int(self.hard.first_t[cell]), int(self.hard.last_t[cell])
+        col = np.flatnonzero(self.hard.occ[lo : hi + 1, cell]) if hi >= lo else _NONE
+        return max(lo + int(col[-1]) if len(col) else -1, self.finish_after)
 
     def static_time(self) -> int:
         """A time after which no hard (or soft) entry changes: the search collapses time there."""

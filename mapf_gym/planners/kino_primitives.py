@@ -31,7 +31,8 @@ import numpy as np
 
 from mapf_gym.errors import ConfigError
 from mapf_gym.maps.grid import GridMap
-from mapf_gym.planners.search import _pop, _push
+from mapf_gym.planners.heap import heap_pop as _pop
+from mapf_gym.planners.heap import heap_push as _push
 from mapf_gym.robot import RobotModel
 
 

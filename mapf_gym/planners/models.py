@@ -19,6 +19,7 @@ with :func:`register_model`; :func:`get_model` builds any model by name.
 
 from __future__ import annotations
 
+import itertools
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -175,11 +176,12 @@ class GridModel(MAPFModel):
         """
         grid = GridMap.from_ascii("...")
         inst = Instance(grid, [[0, 0], [2, 0]], [[2, 0], [0, 0]])
-        for headings in (1, 4):
-            solver = GridSolver(inst, k=0, headings=headings)
+        for headings, low_level in itertools.product((1, 4), ("astar", "sipp")):
+            solver = GridSolver(inst, k=0, headings=headings, low_level=low_level)
             table = solver.new_table()
             path = solver.plan(0, table).path
             table.reserve(path)
+            table.soft_reserve(path)
             solver.plan(1, table)
             index = ConflictIndex(2, 0, np.array([2, 0]))
             index.update(0, path)

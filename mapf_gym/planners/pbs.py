@@ -30,6 +30,7 @@ from mapf_gym.errors import ConfigError, PlannerTimeoutError
 from mapf_gym.maps.instance import Instance
 from mapf_gym.planners.base import Planner, PlanResult, Timer
 from mapf_gym.planners.constraints import ReservationSet
+from mapf_gym.planners.grid_sipp import check_low_level
 from mapf_gym.planners.models import MAPFModel
 from mapf_gym.planners.registry import register
 from mapf_gym.planners.search import FOUND, TIMEOUT, SingleAgentSolver
@@ -175,11 +176,14 @@ class PriorityBasedSearch(Planner):
     Args:
         cat: break ties in the low level towards paths with fewer conflicts with the current
             paths of all other robots (a conflict-avoidance table; fewer PBS nodes).
+        low_level: grid low level: ``"auto"`` (default: the faster per call), ``"astar"``
+            (space-time A*) or ``"sipp"`` (safe intervals); same optimal costs.
     """
 
     anytime = False
 
-    def __init__(self, cat: bool = True, conflict: str = "latest"):
+    def __init__(self, cat: bool = True, conflict: str = "latest", low_level: str = "auto"):
+        self.low_level = check_low_level(low_level)
         if conflict not in CONFLICT_CHOICES:
             raise ConfigError(f"conflict must be one of {CONFLICT_CHOICES}, got {conflict!r}")
         self.cat = bool(cat)

@@ -32,6 +32,7 @@ import numpy as np
 from mapf_gym.errors import ConfigError
 from mapf_gym.maps.instance import Instance
 from mapf_gym.planners.base import Planner, PlanResult, Timer
+from mapf_gym.planners.grid_sipp import check_low_level
 from mapf_gym.planners.models import MAPFModel
 from mapf_gym.planners.objective import Objective, plan_cost, resolve_objective
 from mapf_gym.planners.registry import register
@@ -102,12 +103,15 @@ class PrioritizedPlanning(Planner):
 
     Args:
         order: ``"random"`` (seeded, default), ``"shortest"``, ``"longest"`` or ``"index"``.
+        low_level: grid low level: ``"auto"`` (default: the faster per call), ``"astar"``
+            (space-time A*) or ``"sipp"`` (safe intervals); same optimal costs.
     """
 
     anytime = False
 
-    def __init__(self, order: str = "random"):
+    def __init__(self, order: str = "random", low_level: str = "auto"):
         self.order = _check_order(order)
+        self.low_level = check_low_level(low_level)
 
     def run(self, instance: Instance, model: MAPFModel, timer: Timer, seed: int) -> PlanResult:
         """Plan every robot in one priority order."""
@@ -138,14 +142,21 @@ class PrioritizedPlanningRestarts(Planner):
             of costs are abandoned early), or a cost of whole plans (a callable ``(plan,
             instance) -> float`` or an object with ``predict(plan, instance)``, see
             :mod:`~mapf_gym.planners.objective`), evaluated on every complete plan.
+        low_level: grid low level: ``"auto"`` (default: the faster per call), ``"astar"``
+            (space-time A*) or ``"sipp"`` (safe intervals); same optimal costs.
     """
 
     anytime = True
 
     def __init__(
-        self, order: str = "random", max_restarts: int | None = None, objective: Objective = "soc"
+        self,
+        order: str = "random",
+        max_restarts: int | None = None,
+        objective: Objective = "soc",
+        low_level: str = "auto",
     ):
         self.order = _check_order(order)
+        self.low_level = check_low_level(low_level)
         if max_restarts is not None and max_restarts < 1:
             raise ConfigError(f"max_restarts must be >= 1, got {max_restarts}")
         self.max_restarts = max_restarts

@@ -1,5 +1,8 @@
 """The shared single-agent low level: numba space-time A* over a grid model's state graph.
 
+:class:`GridSolver` runs this A* or the safe-interval search of
+:mod:`~mapf_gym.planners.grid_sipp` (option ``low_level``; both optimal, same costs).
+
 Every grid planner (PP, PBS, CBS, LNS) calls :meth:`GridSolver.plan` with a
 :class:`~mapf_gym.planners.constraints.ConstraintTable`. The search is an exact A* over
 ``(state, time)`` with unit-cost actions (so ``g`` is the time), where the state is a cell
@@ -36,6 +39,8 @@ import numpy as np
 
 from mapf_gym.maps.instance import Instance
 from mapf_gym.planners.constraints import NEVER, ConstraintTable, GridPath
+from mapf_gym.planners.grid_sipp import check_low_level, choose_low_level, sipp_kernel
+from mapf_gym.planners.heap import heap_pop, heap_push
 from mapf_gym.planners.heuristics import UNREACHABLE, DistanceCache
 from mapf_gym.planners.stop import POLL_MASK, deadline_ns, resume_interrupt, stop_requested
 
@@ -100,42 +105,6 @@ class SingleAgentSolver(ABC):
 
 
 @nb.njit(cache=True)
-def _push(hkey, hnode, size, key, node):
-    i = size
-    hkey[i] = key
-    hnode[i] = node
-    while i > 0:
-        p = (i - 1) >> 1
-        if hkey[p] <= hkey[i]:
-            break
-        hkey[p], hkey[i] = hkey[i], hkey[p]
-        hnode[p], hnode[i] = hnode[i], hnode[p]
-        i = p
-
-
-@nb.njit(cache=True)
-def _pop(hkey, hnode, size):
-    node = hnode[0]
-    size -= 1
-    hkey[0] = hkey[size]
-    hnode[0] = hnode[size]
-    i = 0
-    while True:
-        lc = 2 * i + 1
-        if lc >= size:
-            break
-        m = lc
-        if lc + 1 < size and hkey[lc + 1] < hkey[lc]:
-            m = lc + 1
-        if hkey[i] <= hkey[m]:
-            break
-        hkey[m], hkey[i] = hkey[i], hkey[m]
-        hnode[m], hnode[i] = hnode[i], hnode[m]
-        i = m
-    return node
-
-
-@nb.njit(cache=True)
 def _astar(
     start, goal, nh, nbr, hdist, occ, edge, park, socc, sedge, spark, use_soft,
     t_static, goal_last, budget, mark, bestc, sbestg, gen, start_owner, agent, k, max_g,
@@ -173,13 +142,13 @@ def _astar(
     h0 = max(hdist[start], goal_last + 1)
     if h0 > max_g:
         return 1, empty_path, 0
-    _push(hkey, hnode, 0, (h0 << 42) | ((1 << 21) - 1), 0)
+    heap_push(hkey, hnode, 0, (h0 << 42) | ((1 << 21) - 1), 0)
     size = 1
     expanded = 0
     succ_s = np.empty(5, np.int64)
     succ_d = np.empty(5, np.int64)
     while size > 0:
-        n = _pop(hkey, hnode, size)
+        n = heap_pop(hkey, hnode, size)
         size -= 1
         s = n_state[n]
         g = n_g[n]
@@ -294,7 +263,7 @@ def _astar(
             n_conf[n_nodes] = conf2
             n_par[n_nodes] = n
             key = ((t1 + hh) << 42) | (conf2 << 21) | ((1 << 21) - 1 - t1)
-            _push(hkey, hnode, size, key, n_nodes)
+            heap_push(hkey, hnode, size, key, n_nodes)
             size += 1
             n_nodes += 1
     return 1, empty_path, expanded
@@ -307,11 +276,16 @@ class GridSolver(SingleAgentSolver):
         instance: the instance (starts, goals, start headings).
         k: k-robustness of the tables it creates (timesteps).
         headings: 1 (standard) or 4 (rotation: state ``cell * 4 + heading``).
+        low_level: ``"astar"`` (this module's space-time A*), ``"sipp"`` (safe intervals,
+            :mod:`~mapf_gym.planners.grid_sipp`) or ``"auto"`` (per call, see
+            :func:`choose_low_level`). Both return paths of the same (optimal) cost.
 
     """
 
-    def __init__(self, instance: Instance, k: int = 0, headings: int = 1):
+    def __init__(self, instance: Instance, k: int = 0, headings: int = 1, low_level: str = "auto"):
         super().__init__()
+        self.low_level = check_low_level(low_level)
+        self.sipp_calls = 0
         self.instance = instance
         self.k = int(k)
         self.headings = headings
@@ -333,6 +307,14 @@ class GridSolver(SingleAgentSolver):
         self._sbestg = np.zeros(len(self.nbr) * headings, np.int64)
         self._empty3 = np.zeros((0, 1, 4), np.int16)
         self._empty2 = np.zeros((0, 1), np.int16)
+        num_cells = len(self.nbr)
+        self._cell_gen = np.zeros(num_cells, np.int64)
+        self._cell_first = np.zeros(num_cells, np.int64)
+        self._sipp_gen = 0
+
+    def stats(self) -> dict[str, int]:
+        """Counters for :attr:`PlanResult.stats`, with ``sipp_calls`` (calls run by SIPP)."""
+        return {**super().stats(), "sipp_calls": self.sipp_calls}
 
     def new_table(self) -> ConstraintTable:
         """An empty :class:`ConstraintTable` for this grid and ``k``."""
@@ -392,30 +374,52 @@ class GridSolver(SingleAgentSolver):
         goal_last = table.goal_last(goal)
         if goal_last >= NEVER:
             return SearchOutcome(None, INFEASIBLE, 0)
-        t_static = max(table.static_time(), self.k + 1)  # the start rule lasts until k
-        nst = len(self.nbr) * self.headings
-        self._buffers(nst * (t_static + 1))
-        hard, soft = table.hard, table.soft
-        use_soft = table.num_soft > 0
-        hdist = self.distances.get(goal)
-        max_g = 2**40 if max_cost is None else int(max_cost)
-        budget = 2**62 if max_expansions is None else int(max_expansions)
         if deadline is not None and time.perf_counter() >= deadline:
             return self._done(None, TIMEOUT, 0)
-        code, states, n = _astar(
-            self.start_state(agent), goal, self.headings, self.nbr, hdist,
-            hard.occ, hard.edge, hard.park_from,
-            soft.occ if use_soft else self._empty2,
-            soft.edge if use_soft else self._empty3,
-            soft.park_from, use_soft, t_static, goal_last, budget,
-            self._mark, self._bestc, self._sbestg, self._gen,
-            self._start_owner, agent, self.k, max_g, deadline_ns(deadline),
-        )  # fmt: skip
+        max_g = 2**40 if max_cost is None else int(max_cost)
+        budget = 2**62 if max_expansions is None else int(max_expansions)
+        args = (agent, goal, table, goal_last, budget, max_g, deadline_ns(deadline))
+        if choose_low_level(self.low_level, self.headings, self.k, table) == "sipp":
+            code, states, n = self._sipp(*args)
+        else:
+            code, states, n = self._astar(*args)
         resume_interrupt()
         if code == 0:
             cells = states // self.headings if self.headings > 1 else states
             return self._done(GridPath(states, cells), FOUND, n)
         return self._done(None, INFEASIBLE if code == 1 else TIMEOUT, n)
+
+    def _soft_arrays(self, table: ConstraintTable) -> tuple[np.ndarray, np.ndarray]:
+        if table.num_soft > 0:
+            return table.soft.occ, table.soft.edge
+        return self._empty2, self._empty3
+
+    def _astar(self, agent, goal, table, goal_last, budget, max_g, deadline):
+        """Run the space-time A* kernel: ``(code, states, expanded)``."""
+        t_static = max(table.static_time(), self.k + 1)  # the start rule lasts until k
+        self._buffers(len(self.nbr) * self.headings * (t_static + 1))
+        hard, soft = table.hard, table.soft
+        soft_occ, soft_edge = self._soft_arrays(table)
+        return _astar(
+            self.start_state(agent), goal, self.headings, self.nbr, self.distances.get(goal),
+            hard.occ, hard.edge, hard.park_from, soft_occ, soft_edge, soft.park_from,
+            table.num_soft > 0, t_static, goal_last, budget, self._mark, self._bestc,
+            self._sbestg, self._gen, self._start_owner, agent, self.k, max_g, deadline,
+        )  # fmt: skip
+
+    def _sipp(self, agent, goal, table, goal_last, budget, max_g, deadline):
+        """Run the SIPP kernel (:mod:`~mapf_gym.planners.grid_sipp`): ``(code, states, n)``."""
+        self.sipp_calls += 1
+        self._sipp_gen += 1
+        hard, soft = table.hard, table.soft
+        soft_occ, soft_edge = self._soft_arrays(table)
+        return sipp_kernel(
+            self.start_state(agent), goal, self.headings, self.nbr, self.distances.get(goal),
+            hard.occ, hard.edge, hard.park_from, min(hard.used, len(hard.occ)),
+            (hard.first_t, hard.last_t), soft_occ, soft_edge, soft.park_from,
+            table.num_soft > 0, goal_last, budget, self._start_owner, agent, self.k, max_g,
+            deadline, self._cell_gen, self._cell_first, self._sipp_gen,
+        )  # fmt: skip
 
     def _done(self, path: GridPath | None, status: str, expanded: int) -> SearchOutcome:
         self.expanded += expanded

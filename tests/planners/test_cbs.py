@@ -366,3 +366,18 @@ def test_rectangle_split_barriers():
         for _, cell, t, _ in cons:
             assert t == abs(cell % width - start[0]) + abs(cell // width - start[1])
     assert rectangle_split(Conflict("vertex", 0, 1, 12, 12, 2, 3), (a, b), width, 5) is None
+
+
+@pytest.mark.parametrize("low_level", ["astar", "sipp"])
+@pytest.mark.parametrize(
+    ("model", "k", "seed"),
+    [("standard", 0, s) for s in range(3)]
+    + [("rotation", 0, 100 + s) for s in range(3)]
+    + [("standard", 1, 200 + s) for s in range(3)],
+)
+def test_cbs_optimal_on_each_low_level(low_level, model, k, seed):
+    inst, best = _tiny(seed, 2 + seed % 2, rotation=model == "rotation", k=k)
+    res = get("cbs", low_level=low_level).solve(inst, model=model, k=k, time_limit=20)
+    assert res.status == "solved" and res.soc == best
+    assert validate(res.plan, inst, k=k).valid
+    assert (res.stats["sipp_calls"] > 0) == (low_level == "sipp")
