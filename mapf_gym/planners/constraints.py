@@ -205,6 +205,7 @@ class ConstraintTable:
         self.hard = _Layer(self.num_cells, max(horizon, 4))
         self.soft = _Layer(self.num_cells, 4)
         self.num_soft = 0
+        self.num_reserved = 0  # paths held by reserve() (PP, PBS, LNS); CBS adds constraints
         self._finish_after: dict[int, int] = {}  # time -> count of length constraints
         self.finish_after = -1  # the searched robot may only finish after this time
 
@@ -225,10 +226,12 @@ class ConstraintTable:
     def reserve(self, path: GridPath, park: bool = True) -> None:
         """Block a robot's path for the searched robot (k-inflated; parked at its end)."""
         self._path(self.hard, path, 1, park)
+        self.num_reserved += 1
 
     def release(self, path: GridPath, park: bool = True) -> None:
         """Undo :meth:`reserve` of the same path (same ``park``)."""
         self._path(self.hard, path, -1, park)
+        self.num_reserved -= 1
 
     def soft_reserve(self, path: GridPath, park: bool = True) -> None:
         """Count a path in the soft conflict-avoidance table (tie-breaking only)."""

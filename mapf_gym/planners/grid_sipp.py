@@ -55,15 +55,17 @@ def check_low_level(name: str) -> str:
     return name
 
 
-def choose_low_level(low_level: str, headings: int, k: int, table: ConstraintTable) -> str:
+def choose_low_level(low_level: str, table: ConstraintTable) -> str:
     """The kernel a call runs: ``low_level`` itself, or for ``"auto"`` the faster one.
 
-    ``"auto"`` picks SIPP for the rotation model and for ``k > 0`` and the A* otherwise
-    (what ``benchmarks/low_level.py`` measured; see README "Planners").
+    ``"auto"`` picks SIPP when the table holds reserved paths (PP, PBS, LNS repairs: many
+    robots' paths, long waits behind them) and the A* for constraint-only tables (CBS: a few
+    constraints, where both expand the same nodes and the A*'s steps are cheaper). That is
+    what ``benchmarks/low_level.py`` measured on every model and k (README "Planners").
     """
     if low_level != "auto":
         return low_level
-    return "sipp" if headings == 4 or k > 0 else "astar"
+    return "sipp" if table.num_reserved > 0 else "astar"
 
 
 @nb.njit(cache=True)
@@ -183,14 +185,14 @@ def _add_cell(c, ivs, keys, n_iv, nh, occ, t_used, span, park, start_owner, agen
     return ivs, keys, m
 
 
-@nb.njit(cache=True)
-def _push(nodes, n_nodes, hkey, hnode, size, s, key, t, conf, par, f, keys):
-    """Add a node and queue it; returns the (possibly grown) ``nodes, hkey, hnode``."""
-    if n_nodes == nodes.shape[0]:
-        nodes = _grow_rows(nodes, n_nodes + 1)
-    if size == hkey.shape[0]:
-        hkey = _grow(hkey, size + 1)
-        hnode = _grow(hnode, size + 1)
+@nb.njit(cache=True, inline="always")
+def _push(nodes, n_nodes, hkey, hnode, size, s, key, t, conf, par, f, keys, h):
+    """Add node ``n_nodes`` and queue it (the caller made room: :func:`_room`).
+
+    Queue order: least ``f``, then fewest soft conflicts, then least BFS distance ``h`` (the
+    A*'s "deepest first"; also while ``f`` is held up by ``goal_last``, when every node
+    ties and ordering by arrival time would flood the map).
+    """
     nodes[n_nodes, _ST] = s
     nodes[n_nodes, _KEY] = key
     nodes[n_nodes, _T] = t
@@ -199,7 +201,17 @@ def _push(nodes, n_nodes, hkey, hnode, size, s, key, t, conf, par, f, keys):
     keys[key, _BT] = t
     keys[key, _BC] = conf
     keys[key, _OPEN] = n_nodes
-    heap_push(hkey, hnode, size, (f << 42) | (conf << 21) | (_TMASK - t), n_nodes)
+    heap_push(hkey, hnode, size, (f << 42) | (conf << 21) | min(h, _TMASK), n_nodes)
+
+
+@nb.njit(cache=True)
+def _room(nodes, hkey, hnode, n_nodes, size):
+    """The node and heap arrays with room for two more entries (grown copies if needed)."""
+    if n_nodes + 2 > nodes.shape[0]:
+        nodes = _grow_rows(nodes, n_nodes + 2)
+    if size + 2 > hkey.shape[0]:
+        hkey = _grow(hkey, size + 2)
+        hnode = _grow(hnode, size + 2)
     return nodes, hkey, hnode
 
 
@@ -253,7 +265,7 @@ def sipp_kernel(
     cell_first[c0] = 0
     if n_iv == 0 or ivs[0, _LO] != 0:
         return 1, empty_path, 0  # the start cell is blocked at time 0
-    nodes, hkey, hnode = _push(nodes, 0, hkey, hnode, 0, start, start % nh, 0, 0, -1, h0, keys)
+    _push(nodes, 0, hkey, hnode, 0, start, start % nh, 0, 0, -1, h0, keys, np.int64(hdist[start]))
     n_nodes, size, expanded = 1, 1, 0
     dirs = np.empty(4, np.int64)
     while size > 0:
@@ -271,6 +283,8 @@ def sipp_kernel(
         c, hi = ivs[iv, _CELL], ivs[iv, _HI]
         if c == goal and hi >= OPEN_END:
             return 0, _trace(n, nodes, max(t, goal_last + 1)), expanded
+        if n_nodes + 2 > nodes.shape[0] or size + 2 > hkey.shape[0]:  # room for two turns
+            nodes, hkey, hnode = _room(nodes, hkey, hnode, n_nodes, size)
         nd = 0
         if nh == 1:
             for d in range(4):
@@ -287,8 +301,8 @@ def sipp_kernel(
                     continue
                 conf2 = _move_conf(conf, c, c, -1, t, t + 1, socc, sedge, spark) if use_soft else 0
                 if _better(keys, key2, t + 1, conf2):
-                    nodes, hkey, hnode = _push(nodes, n_nodes, hkey, hnode, size, s2, key2,
-                                               t + 1, conf2, n, f2, keys)  # fmt: skip
+                    _push(nodes, n_nodes, hkey, hnode, size, s2, key2, t + 1, conf2, n, f2, keys,
+                          hdist[s2])  # fmt: skip
                     n_nodes += 1
                     size += 1
             if nbr[c, h] >= 0:
@@ -318,8 +332,10 @@ def sipp_kernel(
                 key2 = iv2 * nh + s2 % nh
                 conf2 = _move_conf(conf, c, c2, d, t, a, socc, sedge, spark) if use_soft else 0
                 if _better(keys, key2, a, conf2):
-                    nodes, hkey, hnode = _push(nodes, n_nodes, hkey, hnode, size, s2, key2, a,
-                                               conf2, n, f2, keys)  # fmt: skip
+                    if n_nodes == nodes.shape[0] or size == hkey.shape[0]:
+                        nodes, hkey, hnode = _room(nodes, hkey, hnode, n_nodes, size)
+                    _push(nodes, n_nodes, hkey, hnode, size, s2, key2, a, conf2, n, f2, keys,
+                          hdist[s2])  # fmt: skip
                     n_nodes += 1
                     size += 1
     return 1, empty_path, expanded

@@ -131,9 +131,17 @@ def test_sipp_limits_and_bounds():
 
 
 def test_low_level_option_and_auto_choice():
-    table = GridSolver(random_instance(GRID, 2, np.random.default_rng(1))).new_table()
-    assert choose_low_level("auto", 4, 0, table) == "sipp"
-    assert choose_low_level("astar", 4, 0, table) == "astar"
+    solver = GridSolver(random_instance(GRID, 2, np.random.default_rng(1)), k=1)
+    table = solver.new_table()
+    table.add_vertex(3, 2, 4)  # CBS-style constraints only: the A*
+    assert choose_low_level("auto", table) == "astar" == choose_low_level("astar", table)
+    path = solver.plan(1, table).path
+    table.reserve(path)  # PP-style reservations: SIPP
+    assert choose_low_level("auto", table) == "sipp" == choose_low_level("sipp", table)
+    solver.plan(0, table)
+    assert solver.sipp_calls == 1
+    table.release(path)
+    assert choose_low_level("auto", table) == "astar"
     with pytest.raises(ConfigError, match="low level"):
         get("cbs", low_level="dijkstra")
     with pytest.raises(ConfigError, match="grid model"):
