@@ -4,13 +4,14 @@ Both run in the same process on the same inputs; every figure is printed with th
 SIPP / A* measured in this run (times are wall-clock, so on a shared machine read the ratios,
 not the absolute times). Parts (``--parts``):
 
-* ``calls``: time (least of ``--repeat`` runs) and expansions per low-level call on three
-  workloads per map, model and k: ``pp`` (prioritized planning in one seeded random order:
-  each robot against every earlier robot's reserved path), ``cbs`` (one robot under a few
-  random vertex-range constraints near its shortest path, with the other robots' shortest
-  paths in the soft table, as CBS calls it) and ``wait`` (the robot's goal is busy for
-  ``--wait`` steps, then free);
-* ``pp``: the ``pp`` planner (seeded order) with many robots, per low level;
+* ``calls``: time (least of ``--repeat`` runs) and expansions per low-level call on four
+  workloads per map, model and k: ``free`` (robots alone, an empty table), ``pp``
+  (prioritized planning in one seeded random order: each robot against every earlier robot's
+  reserved path), ``cbs`` (one robot under a few random vertex-range constraints near its
+  shortest path, with the other robots' shortest paths in the soft table, as CBS calls it)
+  and ``wait`` (the robot's goal is busy for ``--wait`` steps, then free);
+* ``pp``: ``pp-restarts`` (``--restarts`` seeded orders, PP alone fails often with many
+  robots) with many robots, per low level;
 * ``cbs``: the largest number of agents CBS solves within ``--time-limit`` (first k of
   ``<map>-random-1.scen``, steps of ``--step`` from ``--start``), per low level, for the
   models and k given.
@@ -71,6 +72,17 @@ def _timed(solver: GridSolver, calls, repeat: int) -> tuple[float, int, int]:
     return best, solver.expanded - e0, solver.calls - c0
 
 
+def _free_calls(inst, robots: int):
+    """Each robot alone (an empty table: what ``"auto"`` gives the A*)."""
+
+    def run(solver):
+        table = solver.new_table()
+        for i in range(robots):
+            solver.plan(i, table)
+
+    return run
+
+
 def _pp_calls(order):
     def run(solver):
         plan_in_order(solver, order, len(order), time.perf_counter() + 600)
@@ -123,6 +135,7 @@ def part_calls(args) -> None:
             for k in args.k:
                 solvers = _solvers(inst, k, 4 if model == "rotation" else 1)
                 work = {
+                    "free": _free_calls(inst, 50),
                     "pp": _pp_calls(order),
                     "cbs": _cbs_calls(inst, args.seed, 50, 4),
                     "wait": _wait_calls(inst, args.wait, 50),
@@ -143,14 +156,14 @@ def _print_calls(map_name, model, k, name, got) -> None:
 
 
 def part_pp(args) -> None:
-    """The ``pp`` planner with many robots, per low level."""
-    print(f"pp: planner runtime, load {os.getloadavg()[0]:.1f}")
+    """``pp-restarts`` (a fixed number of runs) with many robots, per low level."""
+    print(f"pp: pp-restarts runtime, load {os.getloadavg()[0]:.1f}")
     for map_name in args.maps:
         inst = load(args, map_name, args.pp_agents)
         for model in args.models:
             for k in args.k:
                 res = {
-                    ll: get("pp", low_level=ll).solve(
+                    ll: get("pp-restarts", low_level=ll, max_restarts=args.restarts).solve(
                         inst, model=model, k=k, time_limit=args.time_limit, seed=args.seed
                     )
                     for ll in LOW
@@ -217,6 +230,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--max-agents", type=int, default=300)
     p.add_argument("--cbs-low", nargs="+", default=list(LOW), choices=["astar", "sipp", "auto"])
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--restarts", type=int, default=3, help="pp: PP runs per low level")
     p.add_argument("--repeat", type=int, default=3, help="calls: least time of this many runs")
     args = p.parse_args(argv)
     for model in args.models:  # compile / load every kernel before any clock starts

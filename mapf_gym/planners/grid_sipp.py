@@ -8,7 +8,8 @@ free of hard vertex entries (reservations, k-inflated or not, CBS vertex ranges,
 "never again" constraints, and the start rule: other robots' starts over ``[0, k]``). Waiting
 inside an interval is free of branching, so a robot that must wait 200 steps costs one node,
 not 200 layers of the time-expanded graph. Intervals are built lazily, the first time the
-search touches a cell, by one scan of the cell's column of the table.
+search touches a cell, by one scan of the cell's column of the table between the table's
+bounds on that cell's entries (``_Layer.first_t`` / ``last_t``).
 
 Properties (the same as the space-time A*, which the tests check on random constraint sets):
 
@@ -20,10 +21,11 @@ Properties (the same as the space-time A*, which the tests check on random const
   a node is expanded again only when a strictly better arrival reaches it later.
 * **goal rule**: the robot finishes in the goal cell's last, unbounded interval at
   ``max(arrival, goal_last + 1)`` (it may have to wait out a finish-after constraint).
-* **soft conflicts** (conflict-avoidance table): counted along the path (waits included, as
-  the A* counts them) and used to break ties between equal ``f``; unlike the A*, SIPP does not
-  split intervals on soft entries, so among paths of the least cost it prefers few conflicts
-  greedily, not provably fewest.
+* **tie-breaking**: among equal ``f``, fewest soft conflicts (the conflict-avoidance table,
+  counted along the path, waits included, as the A* counts them), then least BFS distance to
+  the goal. Unlike the A*, SIPP does not split intervals on soft entries, so among paths of
+  the least cost it prefers few conflicts greedily, not provably fewest: paths may differ
+  from the A*'s, their cost never does.
 * **bounded**: ``budget`` expansions, and the deadline / Ctrl-C polled every 1024 expansions
   (:mod:`mapf_gym.planners.stop`).
 """
@@ -55,17 +57,20 @@ def check_low_level(name: str) -> str:
     return name
 
 
-def choose_low_level(low_level: str, table: ConstraintTable) -> str:
+def choose_low_level(low_level: str, table: ConstraintTable, headings: int, k: int) -> str:
     """The kernel a call runs: ``low_level`` itself, or for ``"auto"`` the faster one.
 
-    ``"auto"`` picks SIPP when the table holds reserved paths (PP, PBS, LNS repairs: many
-    robots' paths, long waits behind them) and the A* for constraint-only tables (CBS: a few
-    constraints, where both expand the same nodes and the A*'s steps are cheaper). That is
-    what ``benchmarks/low_level.py`` measured on every model and k (README "Planners").
+    ``"auto"`` picks SIPP when the table holds reserved paths (PP, PBS, LNS repairs), on the
+    rotation model (``headings == 4``) and for ``k > 0``; the A* for the remaining calls:
+    CBS on the standard model with ``k = 0``, where the A*'s exact fewest-soft-conflicts
+    tie-breaking keeps the constraint tree smaller (SIPP's is greedy). That is what
+    ``benchmarks/low_level.py`` measured (README "Planners").
     """
     if low_level != "auto":
         return low_level
-    return "sipp" if table.num_reserved > 0 else "astar"
+    if table.num_reserved > 0 or headings == 4 or k > 0:
+        return "sipp"
+    return "astar"
 
 
 @nb.njit(cache=True)

@@ -379,7 +379,7 @@ class GridSolver(SingleAgentSolver):
         max_g = 2**40 if max_cost is None else int(max_cost)
         budget = 2**62 if max_expansions is None else int(max_expansions)
         args = (agent, goal, table, goal_last, budget, max_g, deadline_ns(deadline))
-        if choose_low_level(self.low_level, table) == "sipp":
+        if choose_low_level(self.low_level, table, self.headings, self.k) == "sipp":
             code, states, n = self._sipp(*args)
         else:
             code, states, n = self._astar(*args)

@@ -131,17 +131,20 @@ def test_sipp_limits_and_bounds():
 
 
 def test_low_level_option_and_auto_choice():
-    solver = GridSolver(random_instance(GRID, 2, np.random.default_rng(1)), k=1)
+    inst = random_instance(GRID, 2, np.random.default_rng(1))
+    solver = GridSolver(inst)
     table = solver.new_table()
-    table.add_vertex(3, 2, 4)  # CBS-style constraints only: the A*
-    assert choose_low_level("auto", table) == "astar" == choose_low_level("astar", table)
     path = solver.plan(1, table).path
-    table.reserve(path)  # PP-style reservations: SIPP
-    assert choose_low_level("auto", table) == "sipp" == choose_low_level("sipp", table)
+    table.add_vertex(3, 2, 4)  # standard model, k = 0, constraints only (CBS): the A*
+    assert choose_low_level("auto", table, 1, 0) == "astar"
+    assert choose_low_level("astar", table, 4, 1) == "astar"
+    assert choose_low_level("auto", table, 4, 0) == choose_low_level("auto", table, 1, 1) == "sipp"
+    table.reserve(path)  # reserved paths (PP, PBS, LNS): SIPP
+    assert choose_low_level("auto", table, 1, 0) == "sipp" == choose_low_level("sipp", table, 1, 0)
     solver.plan(0, table)
     assert solver.sipp_calls == 1
     table.release(path)
-    assert choose_low_level("auto", table) == "astar"
+    assert choose_low_level("auto", table, 1, 0) == "astar"
     with pytest.raises(ConfigError, match="low level"):
         get("cbs", low_level="dijkstra")
     with pytest.raises(ConfigError, match="grid model"):
