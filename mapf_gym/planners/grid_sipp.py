@@ -60,17 +60,19 @@ def check_low_level(name: str) -> str:
 def choose_low_level(low_level: str, table: ConstraintTable, headings: int, k: int) -> str:
     """The kernel a call runs: ``low_level`` itself, or for ``"auto"`` the faster one.
 
-    ``"auto"`` picks SIPP when the table holds reserved paths (PP, PBS, LNS repairs), on the
-    rotation model (``headings == 4``) and for ``k > 0``; the A* for the remaining calls:
-    CBS on the standard model with ``k = 0``, where the A*'s exact fewest-soft-conflicts
-    tie-breaking keeps the constraint tree smaller (SIPP's is greedy). That is what
-    ``benchmarks/low_level.py`` measured (README "Planners").
+    ``"auto"`` picks SIPP when the table holds reserved paths (PP, PBS, LNS repairs), and on
+    the rotation model (``headings == 4``) and for ``k > 0`` when it has any hard entry; the
+    A* for the remaining calls: tables without hard entries (a robot alone: both expand the
+    same nodes and the A*'s steps are cheaper) and CBS on the standard model with ``k = 0``,
+    where the A*'s exact fewest-soft-conflicts tie-breaking keeps the constraint tree smaller
+    (SIPP's is greedy). That is what ``benchmarks/low_level.py`` measured (README "Planners").
     """
     if low_level != "auto":
         return low_level
-    if table.num_reserved > 0 or headings == 4 or k > 0:
+    if table.num_reserved > 0:
         return "sipp"
-    return "astar"
+    empty = table.hard.used == 0 and table.finish_after < 0
+    return "sipp" if (headings == 4 or k > 0) and not empty else "astar"
 
 
 @nb.njit(cache=True)

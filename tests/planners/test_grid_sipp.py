@@ -135,6 +135,7 @@ def test_low_level_option_and_auto_choice():
     solver = GridSolver(inst)
     table = solver.new_table()
     path = solver.plan(1, table).path
+    assert choose_low_level("auto", table, 4, 2) == "astar"  # no hard entry: the A*
     table.add_vertex(3, 2, 4)  # standard model, k = 0, constraints only (CBS): the A*
     assert choose_low_level("auto", table, 1, 0) == "astar"
     assert choose_low_level("astar", table, 4, 1) == "astar"
