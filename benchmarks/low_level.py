@@ -26,6 +26,7 @@ Examples::
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import sys
 import time
@@ -125,24 +126,27 @@ def _wait_calls(inst, wait: int, robots: int):
     return run
 
 
+def _configs(args):
+    """Every ``(map, model, k)`` asked for."""
+    return itertools.product(args.maps, args.models, args.k)
+
+
 def part_calls(args) -> None:
     """Per-call time and expansions of each workload, SIPP / A* ratios."""
     print(f"calls: time per low-level call (ms) and expansions; load {os.getloadavg()[0]:.1f}")
-    for map_name in args.maps:
+    for map_name, model, k in _configs(args):
         inst = load(args, map_name, args.pp_agents)
         order = np.random.default_rng(args.seed).permutation(inst.num_robots)
-        for model in args.models:
-            for k in args.k:
-                solvers = _solvers(inst, k, 4 if model == "rotation" else 1)
-                work = {
-                    "free": _free_calls(inst, 50),
-                    "pp": _pp_calls(order),
-                    "cbs": _cbs_calls(inst, args.seed, 50, 4),
-                    "wait": _wait_calls(inst, args.wait, 50),
-                }
-                for name, calls in work.items():
-                    got = {ll: _timed(s, calls, args.repeat) for ll, s in solvers.items()}
-                    _print_calls(map_name, model, k, name, got)
+        solvers = _solvers(inst, k, 4 if model == "rotation" else 1)
+        work = {
+            "free": _free_calls(inst, 50),
+            "pp": _pp_calls(order),
+            "cbs": _cbs_calls(inst, args.seed, 50, 4),
+            "wait": _wait_calls(inst, args.wait, 50),
+        }
+        for name, calls in work.items():
+            got = {ll: _timed(s, calls, args.repeat) for ll, s in solvers.items()}
+            _print_calls(map_name, model, k, name, got)
 
 
 def _print_calls(map_name, model, k, name, got) -> None:
@@ -158,38 +162,32 @@ def _print_calls(map_name, model, k, name, got) -> None:
 def part_pp(args) -> None:
     """``pp-restarts`` (a fixed number of runs) with many robots, per low level."""
     print(f"pp: pp-restarts runtime, load {os.getloadavg()[0]:.1f}")
-    for map_name in args.maps:
+    for map_name, model, k in _configs(args):
         inst = load(args, map_name, args.pp_agents)
-        for model in args.models:
-            for k in args.k:
-                res = {
-                    ll: get("pp-restarts", low_level=ll, max_restarts=args.restarts).solve(
-                        inst, model=model, k=k, time_limit=args.time_limit, seed=args.seed
-                    )
-                    for ll in LOW
-                }
-                a, s = res["astar"], res["sipp"]
-                print(
-                    f"  {map_name:24s} {model:9s} k={k} agents {inst.num_robots}: "
-                    f"A* {a.status} {a.runtime:6.2f} s soc {a.soc} | SIPP {s.status} "
-                    f"{s.runtime:6.2f} s soc {s.soc} | time {s.runtime / a.runtime:5.2f}x",
-                    flush=True,
-                )
+        res = {
+            ll: get("pp-restarts", low_level=ll, max_restarts=args.restarts).solve(
+                inst, model=model, k=k, time_limit=args.time_limit, seed=args.seed
+            )
+            for ll in LOW
+        }
+        a, s = res["astar"], res["sipp"]
+        print(
+            f"  {map_name:24s} {model:9s} k={k} agents {inst.num_robots}: "
+            f"A* {a.status} {a.runtime:6.2f} s soc {a.soc} | SIPP {s.status} "
+            f"{s.runtime:6.2f} s soc {s.soc} | time {s.runtime / a.runtime:5.2f}x",
+            flush=True,
+        )
 
 
 def part_cbs(args) -> None:
     """Largest agent count CBS solves in the time limit, per low level."""
     print(f"cbs: largest k solved in {args.time_limit} s, load {os.getloadavg()[0]:.1f}")
-    for map_name in args.maps:
-        for model in args.models:
-            for k in args.k:
-                for ll in args.cbs_low:  # MDD, conflict and pair-search kernels: load them
-                    get("cbs", low_level=ll).solve(load(args, map_name, 8), model=model, k=k)
-                best = {}
-                for ll in args.cbs_low:
-                    best[ll] = _sweep(args, map_name, model, k, ll)
-                line = "  ".join(f"{ll} {n} ({t:.1f} s)" for ll, (n, t) in best.items())
-                print(f"  {map_name:24s} {model:9s} k={k} largest solved: {line}", flush=True)
+    for map_name, model, k in _configs(args):
+        for ll in args.cbs_low:  # MDD, conflict and pair-search kernels: load them
+            get("cbs", low_level=ll).solve(load(args, map_name, 8), model=model, k=k)
+        best = {ll: _sweep(args, map_name, model, k, ll) for ll in args.cbs_low}
+        line = "  ".join(f"{ll} {n} ({t:.1f} s)" for ll, (n, t) in best.items())
+        print(f"  {map_name:24s} {model:9s} k={k} largest solved: {line}", flush=True)
 
 
 def _sweep(args, map_name, model, k, low_level) -> tuple[int, float]:
