@@ -135,7 +135,7 @@ class Planner(ABC):  # noqa: B024 - hooks have defaults; subclasses override one
 
     name: ClassVar[str] = ""
     anytime: ClassVar[bool] = False
-    #: Grid low level (:data:`~mapf_gym.planners.search.LOW_LEVELS`) that :meth:`prepare`
+    #: Grid low level (:data:`~mapf_gym.planners.grid_sipp.LOW_LEVELS`) that :meth:`prepare`
     #: sets on grid solvers; planners taking a ``low_level`` option set it per instance.
     low_level: str = "auto"
 
