@@ -6,10 +6,12 @@ random actions, once in ``hold`` mode (random hold masks) and once in ``velocity
 (random commands). The bare executor then runs the same plan with exactly the same inputs
 (``step_unchecked(None, hold)`` / ``drive(v, w)``) in the same process, so the ratio is the
 env's overhead: action dicts in, observations, rewards and dicts out. Env and executor runs
-alternate ``--rounds`` times and each keeps its fastest run (the least disturbed by other
-load on a shared machine); each run starts after a full garbage collection, so the setup's
-garbage is not collected inside the timed steps (the collections the steps themselves
-cause are timed).
+alternate ``--rounds`` times, each replaying the same seeded episode, timed in chunks of
+``CHUNK`` consecutive steps (CPU time by default, so time the process spends descheduled
+does not count): a chunk's time is its fastest over the rounds (the least disturbed by other
+processes sharing the caches), and the time per step is the sum of those over the steps.
+Each run starts after a full garbage collection, so the setup's garbage is not collected
+inside the timed steps (the collections the steps themselves cause are timed).
 
 Targets (issue 9): >= 250k agent-steps/s at 100 robots on one core; env per-step time
 within 2x the bare executor's at 100 and 1000 robots.
@@ -32,6 +34,7 @@ from mapf_gym.execution import make_executor
 
 SHARED = Path(__file__).resolve().parents[2] / "shared"
 PLAN = "warehouse-10-20-10-2-1-random-1-{n}.paths.txt"
+CHUNK = 10  # steps timed together (a CPU-clock read costs ~5 us here)
 
 
 def make_env(n: int, mode: str) -> tuple[MAPFExecParallelEnv, dict]:
@@ -45,17 +48,19 @@ def make_env(n: int, mode: str) -> tuple[MAPFExecParallelEnv, dict]:
     return MAPFExecParallelEnv(map="warehouse", num_robots=n, action_mode=mode), {}
 
 
-def _time_env(env, options: dict, actions: list[dict], clock) -> tuple[float, int]:
-    """Seconds per env step over one episode of ``actions`` (from a seeded reset); steps."""
+def _time_env(env, options: dict, actions: list[dict], clock) -> list[float]:
+    """Seconds of each chunk of env steps over one episode of ``actions`` (a seeded reset)."""
     env.reset(seed=0, options=options)
     gc.collect()  # setup garbage: a full collection here takes ~0.1 s
-    t, done = clock(), 0
-    for act in actions:
+    marks = [clock()]
+    for i, act in enumerate(actions, 1):
         env.step(act)
-        done += 1
         if not env.agents:
             break
-    return (clock() - t) / done, done
+        if i % CHUNK == 0:
+            marks.append(clock())
+    marks.append(clock())
+    return np.diff(marks).tolist()
 
 
 def _exec_inputs(env, actions: list[dict], mode: str) -> list:
@@ -67,33 +72,39 @@ def _exec_inputs(env, actions: list[dict], mode: str) -> list:
     return [(np.clip(x[:, 0], 0, 1) * r.max_speed, x[:, 1] * r.max_angular_speed) for x in arr]
 
 
-def _time_exec(core, inputs: list, mode: str, clock) -> float:
-    """Seconds per step of a fresh bare executor running the same plan on ``inputs``."""
+def _time_exec(core, inputs: list, mode: str, clock) -> list[float]:
+    """Seconds of each chunk of steps of a fresh bare executor on the same plan and inputs."""
     ex = make_executor(core.plan, core.instance, seed=core.episode_seed)
     gc.collect()
-    t = clock()
-    for x in inputs:
+    marks = [clock()]
+    for i, x in enumerate(inputs, 1):
         if ex.step_unchecked(None, x) if mode == "hold" else ex.drive(*x):
             break
-    return (clock() - t) / len(inputs)
+        if i % CHUNK == 0:
+            marks.append(clock())
+    marks.append(clock())
+    return np.diff(marks).tolist()
 
 
-def bench(n: int, mode: str, steps: int, clock, rounds: int = 3) -> dict:
-    """Seconds per step of the env and of the bare executor on the same inputs.
+def bench(n: int, mode: str, steps: int, clock, rounds: int = 5) -> dict:
+    """Milliseconds per step of the env and of the bare executor on the same inputs.
 
-    Alternates ``rounds`` env and executor runs and keeps each one's fastest (the least
-    disturbed by other load on the machine).
+    Alternates ``rounds`` env and executor runs of the same episode; each chunk of
+    ``CHUNK`` steps counts with its fastest time over the rounds.
     """
     env, options = make_env(n, mode)
     obs, _ = env.reset(seed=0, options=options)
     policy = RandomPolicy(env, seed=0)
     actions = [policy(obs) for _ in range(steps)]
     env_s, exec_s = [], []
+    done = steps
     for _ in range(rounds):
-        per_step, done = _time_env(env, options, actions, clock)
-        env_s.append(per_step)
+        env_s.append(_time_env(env, options, actions, clock))
+        done = env.core.executor.steps  # the episode may end before ``steps``
         exec_s.append(_time_exec(env.core, _exec_inputs(env, actions[:done], mode), mode, clock))
-    return {"robots": n, "mode": mode, "env_ms": min(env_s) * 1e3, "exec_ms": min(exec_s) * 1e3}
+    env_ms = np.min(env_s, axis=0).sum() / done * 1e3  # same episode each round: same chunks
+    exec_ms = np.min(exec_s, axis=0).sum() / done * 1e3
+    return {"robots": n, "mode": mode, "env_ms": env_ms, "exec_ms": exec_ms}
 
 
 def main(argv: list[str] | None = None) -> list[dict]:
@@ -102,7 +113,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
     parser.add_argument("--robots", type=int, nargs="+", default=[10, 100, 1000])
     parser.add_argument("--steps", type=int, default=300, help="env steps per measurement")
     parser.add_argument("--clock", choices=["wall", "cpu"], default="cpu")
-    parser.add_argument("--rounds", type=int, default=3, help="runs each, the fastest kept")
+    parser.add_argument("--rounds", type=int, default=5, help="runs each; per chunk the fastest")
     args = parser.parse_args(argv)
     clock = time.process_time if args.clock == "cpu" else time.perf_counter
     rows = []

@@ -164,30 +164,91 @@ def _nearest(  # pragma: no cover - compiled
     return found
 
 
+@njit(inline="always")
+def _put(out, i, q, v, low, high):  # pragma: no cover - compiled
+    """``out[i, q] = v`` as float32, clipped to ``[low[q], high[q]]``."""
+    x = np.float32(v)
+    out[i, q] = min(max(x, low[q]), high[q])
+
+
 @njit(cache=True)
 def _own_fields(  # pragma: no cover - compiled
-    row, i, pos, ang, spd, wspd, tgt, goal, status, width, height, scale
+    out, pos, ang, spd, wspd, tgt, goal, status, width, height, scale, low, high, cos, sin
 ):
-    """Write robot ``i``'s fields before the neighbours; returns ``(cos, sin)`` of its heading.
+    """Write every robot's fields before the neighbours, and its heading's ``cos``, ``sin``.
 
-    ``scale``: (cell size m, max speed m/s, max turn rate rad/s); ``status``: tuple of [N]
-    arrays (number of actions, current, released, pending, waiting, finished).
+    ``pos``: [N, 2] cells; ``scale``: (cell size m, max speed m/s, max turn rate rad/s);
+    ``status``: tuple of [N] arrays (number of actions, current, released, pending,
+    waiting s, finished). The 0/1 flags are written unclipped (always within bounds).
     """
-    c, s = np.cos(ang[i]), np.sin(ang[i])
-    cs = scale[0]
-    px, py = pos[i, 0] / cs, pos[i, 1] / cs
-    row[0], row[1] = px / width, py / height
-    row[2], row[3], row[4], row[5] = c, s, spd[i] / scale[1], wspd[i] / scale[2]
-    dx, dy = tgt[i, 0] / cs - px, tgt[i, 1] / cs - py
-    row[6], row[7] = c * dx + s * dy, -s * dx + c * dy
-    dx, dy = goal[i, 0] - px, goal[i, 1] - py
-    row[8], row[9] = c * dx + s * dy, -s * dx + c * dy
     num, cur, rel, pending, waiting, finished = status
-    row[10] = cur[i] / max(num[i], 1) if num[i] > 0 else 1.0
-    row[11] = 1.0 if cur[i] < rel[i] else 0.0
-    row[12], row[13] = pending[i], waiting[i]
-    row[14] = 1.0 if finished[i] else 0.0
-    return c, s
+    cs = scale[0]
+    for i in range(len(ang)):
+        c, s = np.cos(ang[i]), np.sin(ang[i])
+        cos[i], sin[i] = c, s
+        px, py = pos[i, 0], pos[i, 1]
+        _put(out, i, 0, px / width, low, high)
+        _put(out, i, 1, py / height, low, high)
+        _put(out, i, 2, c, low, high)
+        _put(out, i, 3, s, low, high)
+        _put(out, i, 4, spd[i] / scale[1], low, high)
+        _put(out, i, 5, wspd[i] / scale[2], low, high)
+        dx, dy = tgt[i, 0] / cs - px, tgt[i, 1] / cs - py
+        _put(out, i, 6, c * dx + s * dy, low, high)
+        _put(out, i, 7, -s * dx + c * dy, low, high)
+        dx, dy = goal[i, 0] - px, goal[i, 1] - py
+        _put(out, i, 8, c * dx + s * dy, low, high)
+        _put(out, i, 9, -s * dx + c * dy, low, high)
+        _put(out, i, 10, cur[i] / max(num[i], 1) if num[i] > 0 else 1.0, low, high)
+        out[i, 11] = 1.0 if cur[i] < rel[i] else 0.0
+        _put(out, i, 12, pending[i], low, high)
+        _put(out, i, 13, waiting[i], low, high)
+        out[i, 14] = 1.0 if finished[i] else 0.0
+
+
+@njit(cache=True)
+def _neighbour_fields(  # pragma: no cover - compiled
+    out, pos, vel, cos, sin, radius, k, width, height, low, high
+):
+    """Write every robot's K neighbour slots (present, dx, dy, dvx, dvy; zeros when empty).
+
+    ``pos``: [N, 2] cells; ``vel``: [N, 2] velocities / max speed; ``radius``: cells.
+    Returns the robots' cells ``[N, 2]``. Zeros and the present flag are within every
+    slot's bounds, so only the relative values are clipped.
+    """
+    cell, start, order, spos = _buckets(pos, width, height)
+    reach, r2 = int(np.ceil(radius)), radius * radius
+    best_d, best_j = np.empty(k), np.empty(k, dtype=np.int64)
+    for i in range(len(pos)):
+        found = _nearest(i, pos, cell, start, order, spos, reach, r2, width, height, best_d,
+                         best_j)  # fmt: skip
+        c, s, at = cos[i], sin[i], 15
+        for m in range(k):
+            if m < found:
+                j = best_j[m]
+                dx, dy = pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1]
+                vx, vy = vel[j, 0] - vel[i, 0], vel[j, 1] - vel[i, 1]
+                out[i, at] = 1.0
+                _put(out, i, at + 1, c * dx + s * dy, low, high)
+                _put(out, i, at + 2, -s * dx + c * dy, low, high)
+                _put(out, i, at + 3, c * vx + s * vy, low, high)
+                _put(out, i, at + 4, -s * vx + c * vy, low, high)
+            else:
+                for q in range(5):
+                    out[i, at + q] = 0.0
+            at += 5
+    return cell
+
+
+@njit(cache=True)
+def _patches(out, cell, blocked, at, side):  # pragma: no cover - compiled
+    """Copy each robot's ``side`` x ``side`` patch of ``blocked`` into ``out[:, at:]``."""
+    for i in range(len(cell)):
+        q = at
+        for yy in range(side):
+            for xx in range(side):
+                out[i, q] = blocked[cell[i, 1] + yy, cell[i, 0] + xx]
+                q += 1
 
 
 @njit(cache=True)
@@ -198,44 +259,21 @@ def _observe_kernel(  # pragma: no cover - compiled
 
     pos_m, tgt: [N, 2] metres; ang: [N] rad; spd, wspd: [N] m/s, rad/s; vel: [N, 2] m/s;
     goal: [N, 2] cells; status: see :func:`_own_fields`; blocked: padded occupancy
-    [H + 2p, W + 2p]; prm: (width, height cells, radius cells, cell size m, max speed m/s,
-    max turn rate rad/s).
+    [H + 2p, W + 2p] (0/1, within the patch bounds: copied unclipped); prm: (width,
+    height cells, radius cells, cell size m, max speed m/s, max turn rate rad/s). Every
+    value is clipped to ``[low, high]`` as it is written (three passes over the robots).
     """
     n = pos_m.shape[0]
-    width, height, radius, cs, vmax = int(prm[0]), int(prm[1]), prm[2], prm[3], prm[4]
-    pos = np.empty((n, 2))
+    width, height, cs, vmax = int(prm[0]), int(prm[1]), prm[3], prm[4]
+    pos, vn = np.empty((n, 2)), np.empty((n, 2))
     for i in range(n):
         pos[i, 0], pos[i, 1] = pos_m[i, 0] / cs, pos_m[i, 1] / cs
-    cell, start, order, spos = _buckets(pos, width, height)
-    reach = int(np.ceil(radius))
-    best_d = np.empty(k)
-    best_j = np.empty(k, dtype=np.int64)
-    side = 2 * p + 1
-    for i in range(n):
-        row = out[i]
-        c, s = _own_fields(row, i, pos_m, ang, spd, wspd, tgt, goal, status, width, height,
-                           prm[3:])  # fmt: skip
-        found = _nearest(i, pos, cell, start, order, spos, reach, radius * radius, width,
-                         height, best_d, best_j)  # fmt: skip
-        at = 15
-        for m in range(k):
-            if m < found:
-                j = best_j[m]
-                dx, dy = pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1]
-                vx = vel[j, 0] / vmax - vel[i, 0] / vmax
-                vy = vel[j, 1] / vmax - vel[i, 1] / vmax
-                row[at], row[at + 1], row[at + 2] = 1.0, c * dx + s * dy, -s * dx + c * dy
-                row[at + 3], row[at + 4] = c * vx + s * vy, -s * vx + c * vy
-            else:
-                for q in range(5):
-                    row[at + q] = 0.0
-            at += 5
-        for yy in range(side):
-            for xx in range(side):
-                row[at] = blocked[cell[i, 1] + yy, cell[i, 0] + xx]
-                at += 1
-        for q in range(at):
-            row[q] = min(max(row[q], low[q]), high[q])
+        vn[i, 0], vn[i, 1] = vel[i, 0] / vmax, vel[i, 1] / vmax
+    cos, sin = np.empty(n), np.empty(n)
+    _own_fields(out, pos, ang, spd, wspd, tgt, goal, status, width, height, prm[3:], low, high,
+                cos, sin)  # fmt: skip
+    cell = _neighbour_fields(out, pos, vn, cos, sin, prm[2], k, width, height, low, high)
+    _patches(out, cell, blocked, 15 + 5 * k, 2 * p + 1)
 
 
 class Observer:

@@ -109,6 +109,9 @@ class MAPFExecParallelEnv(CoreViews, ParallelEnv):
         self.possible_agents = [f"robot_{i}" for i in range(n)]
         self.agents: list[str] = []
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        # {agent: flag} of every agent, copied per step (a dict copy is a memcpy; the
+        # values are immutable bools): the flag dicts, and the presized base of the others
+        self._all_flags = tuple(dict.fromkeys(self.possible_agents, f) for f in (False, True))
         low, high = self.core.layout.bounds()
         mode = self.cfg.action_mode
         self.observation_spaces = {a: self._box(low, high) for a in self.possible_agents}
@@ -160,17 +163,17 @@ class MAPFExecParallelEnv(CoreViews, ParallelEnv):
         done_all = core.completed
         trunc = core.truncation is not None
         if len(agents) == len(self.possible_agents):  # fast path: every robot still in
-            out_obs, out_rew = dict(zip(agents, obs)), dict(zip(agents, rewards.tolist()))
+            out_obs, out_rew = self._all_agents(obs), self._all_agents(rewards.tolist())
+            term, truncs = self._all_flags[done_all].copy(), self._all_flags[trunc].copy()
             idx = list(range(len(agents)))
         else:
             idx = [self._index[a] for a in agents]
             out_obs = {a: obs[i] for a, i in zip(agents, idx)}
             out_rew = {a: float(rewards[i]) for a, i in zip(agents, idx)}
-        term = dict.fromkeys(agents, done_all)
+            term, truncs = dict.fromkeys(agents, done_all), dict.fromkeys(agents, trunc)
         if self.cfg.remove_finished and not done_all:
             finished = core.executor.finished
             term = {a: bool(finished[i]) for a, i in zip(agents, idx)}
-        truncs = dict.fromkeys(agents, trunc)
         infos: dict[str, dict] = {a: {} for a in agents}
         if done_all or trunc:
             ends = core.end_infos()
@@ -180,6 +183,12 @@ class MAPFExecParallelEnv(CoreViews, ParallelEnv):
             self._remove_finished(term, infos, idx)
         self._renderer.after_step(core)
         return out_obs, out_rew, term, truncs, infos
+
+    def _all_agents(self, values: Any) -> dict[str, Any]:
+        """``{agent: value}`` over every agent, in order (``values``: one per agent)."""
+        out = self._all_flags[0].copy()  # presized: no rehashing while filling
+        out.update(zip(self.possible_agents, values))
+        return out
 
     def _remove_finished(self, term: dict, infos: dict, idx: list[int]) -> None:
         """Terminate and drop the agents whose robot finished (``remove_finished``)."""
