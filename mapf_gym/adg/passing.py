@@ -60,8 +60,9 @@ class PassingOrders:
         gate: int ``[A]``: the pair whose arrival each action is, or -1.
         planned_time: float ``[A]`` (plan time units).
         pair_state: int8 ``[P]``, the initial states (see :meth:`with_states`).
-        lookahead: ``(first, second)``: the plan's first (second) robot of a pair claims an
-            open pass once its next action is at most this many actions before its arrival.
+        lookahead: ``(first, second[, hold])``: the plan's first (second) robot of a pair
+            claims an open pass once its next action is at most this many actions before
+            its arrival; ``hold`` see :meth:`with_states`.
     """
 
     offsets: np.ndarray
@@ -81,7 +82,7 @@ class PassingOrders:
     gate: np.ndarray
     planned_time: np.ndarray
     pair_state: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int8))
-    lookahead: tuple[int, int] = (3, 0)
+    lookahead: tuple[int, ...] = (3, 0)
 
     @property
     def num_pairs(self) -> int:
@@ -89,20 +90,23 @@ class PassingOrders:
         return int(len(self.pair_loc))
 
     def with_states(
-        self, open_bidirectional: bool, lookahead: tuple[int, int] = (3, 0)
+        self, open_bidirectional: bool, lookahead: tuple[int, int] = (3, 0), hold: int = -1
     ) -> PassingOrders:
         """A copy whose trackers start with the bidirectional pairs open (or all forward).
 
         Args:
             open_bidirectional: leave the marked pairs open (BTPG), else all forward.
             lookahead: see :attr:`lookahead`.
+            hold: ``h >= 0``: hold back the release of each fixed pair's first arrival until
+                the robot is within ``h`` actions of it (the pair stays switchable till
+                then); -1: release as the ADG does.
         """
         states = np.full(self.num_pairs, int(PairState.FORWARD), dtype=np.int8)
         if open_bidirectional:
             states[self.bidirectional] = int(PairState.OPEN)
         on = self.edge_on.copy()
         on[self.pair_edge[self.bidirectional, 1]] = open_bidirectional
-        look = (int(lookahead[0]), int(lookahead[1]))
+        look = (int(lookahead[0]), int(lookahead[1]), int(hold))
         kw = dict(vars(self), pair_state=states, edge_on=on, lookahead=look)
         return PassingOrders(**kw)
 

@@ -110,11 +110,7 @@ class PassingTracker(ADGTracker):
 
     def can_flip(self, pair: int) -> bool:
         """Whether flipping ``pair`` now is legal: fixed, unsettled and cycle-free."""
-        if not 0 <= pair < len(self._pair_state):
-            raise ExecutionError(f"pair {pair} does not exist (there are {len(self._pair_state)})")
-        if self._pair_state[pair] == PairState.OPEN or self.settled(pair):
-            return False
-        return not self.closes_cycle(pair, self._edge_on)
+        return self._flippable(pair) and not self.closes_cycle(pair, self._edge_on)
 
     def closes_cycle(self, pair: int, edge_on: np.ndarray, max_back: float = -np.inf) -> bool:
         """Whether flipping fixed ``pair`` under the flags ``edge_on`` would close a cycle.
@@ -166,6 +162,83 @@ class PassingTracker(ADGTracker):
                 self._max_back = max(self._max_back, t)
         return done
 
+    def group_closes_cycle(
+        self, pairs: np.ndarray, edge_on: np.ndarray, max_back: float = -np.inf
+    ) -> bool:
+        """Whether flipping the fixed ``pairs`` together under ``edge_on`` would close a cycle.
+
+        A cycle after the flips uses at least one new dependency ``d_second -> a_first``, so
+        it suffices that no first robot's arrival reaches its second's departure with all
+        of them flipped (one incremental search per pair).
+
+        Args:
+            pairs: int ``[k]`` pairs, each in its current fixed state.
+            edge_on: dependency flags before the flips (not modified).
+            max_back: as for :meth:`closes_cycle`.
+        """
+        o = self.orders
+        first = self._pair_state[pairs].astype(np.int64)
+        trial = edge_on.copy()
+        trial[o.pair_edge[pairs, first]] = False
+        trial[o.pair_edge[pairs, 1 - first]] = True
+        back = first == PairState.FORWARD
+        if back.any():
+            max_back = max(max_back, float(o.planned_time[o.pair_depart[pairs[back], 1]].max()))
+        return any(self.closes_cycle(int(p), trial, max_back) for p in pairs)
+
+    def flip_group(self, pairs: np.ndarray) -> bool:
+        """Reverse the order of all ``pairs`` at once if that is legal; returns whether it did.
+
+        Legal when every pair is fixed and unsettled and all of them share their first and
+        their second robot (so the flips only ever lower the second robot's waits while
+        they are applied), and together they close no cycle (:meth:`group_closes_cycle`).
+        Pairs between two robots that cross a stretch of locations often flip only together.
+        """
+        pairs = np.unique(np.asarray(pairs, dtype=np.int64))
+        if len(pairs) == 0 or not all(self._flippable(int(p)) for p in pairs):
+            return False
+        o = self.orders
+        first = self._pair_state[pairs].astype(np.int64)
+        sides = o.robot[o.pair_arrive[pairs, first]], o.robot[o.pair_arrive[pairs, 1 - first]]
+        if len(np.unique(sides[0])) > 1 or len(np.unique(sides[1])) > 1:
+            return False
+        if self.group_closes_cycle(pairs, self._edge_on):
+            return False
+        from mapf_gym.adg.tracker_kernels import flip_kernel
+
+        changed = np.zeros(self._n, dtype=bool)
+        for p in pairs.tolist():
+            flip_kernel(p, self._kernel_state, changed)
+        self._flip_changed |= changed
+        self._refresh_bound()
+        return True
+
+    def _flippable(self, pair: int) -> bool:
+        if not 0 <= pair < len(self._pair_state):
+            raise ExecutionError(f"pair {pair} does not exist (there are {len(self._pair_state)})")
+        return self._pair_state[pair] != PairState.OPEN and not self.settled(pair)
+
+    def switchable(self) -> np.ndarray:
+        """Pairs fixed, unsettled and inside the prediction window of both robots, bool ``[P]``."""
+        o = self.orders
+        state = self._pair_state.astype(np.int64)
+        fixed = state != PairState.OPEN
+        side = np.where(fixed, state, 0)
+        ids = np.arange(len(state))
+        a_first = o.pair_arrive[ids, side]
+        settled = (a_first < self._front[self._robot_of[a_first]]) | self._delivered[a_first]
+        limit = self.window_end()[self._robot_of[o.pair_depart]]
+        return fixed & ~settled & (o.pair_depart < limit).all(axis=1)
+
+    def prediction_flags(self) -> np.ndarray:
+        """A copy of the dependency flags with both directions of every open pair off.
+
+        Open pairs are decided at run time; predictions relax them (a lower bound).
+        """
+        flags = self._edge_on.copy()
+        flags[self.orders.pair_edge[self._pair_state == PairState.OPEN].ravel()] = False
+        return flags
+
     def take_changed(self) -> np.ndarray:
         """Robots (int ``[k]``) whose releases grew through flips since the last call."""
         mask = self._flip_changed
@@ -208,7 +281,12 @@ class PassingTracker(ADGTracker):
         return np.minimum(self._next + self.horizon, self._ends)
 
     def flip_gains(
-        self, now: float, start_delay: np.ndarray, duration: np.ndarray, finish: np.ndarray
+        self,
+        now: float,
+        start_delay: np.ndarray,
+        duration: np.ndarray,
+        finish: np.ndarray,
+        edge_on: np.ndarray | None = None,
     ) -> np.ndarray:
         """Local predicted gain (s) of flipping each pair; ``-inf`` where none.
 
@@ -219,9 +297,11 @@ class PassingTracker(ADGTracker):
             start_delay: as for :meth:`predict`.
             duration: as for :meth:`predict`.
             finish: the predicted finish times :meth:`predict` wrote.
+            edge_on: the flags the prediction used (default: the tracker's).
         """
         o = self.orders
-        graph = (o.pair_arrive, o.pair_depart, o.pair_edge, self._edge_on, o.edge_src)
+        on = self._edge_on if edge_on is None else edge_on
+        graph = (o.pair_arrive, o.pair_depart, o.pair_edge, on, o.edge_src)
         state = (o.in_ptr, o.in_pos, self._delivered, self._front, self._robot_of)
         return _kernels().pair_gains(
             float(now),

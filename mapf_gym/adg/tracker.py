@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from mapf_gym.adg.arrays import csr
+from mapf_gym.adg.arrays import PAIR_OPEN, csr
 from mapf_gym.errors import ExecutionError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -134,7 +134,8 @@ class ADGTracker:
         self._pair_edge = np.asarray(getattr(graph, "pair_edge", pairs), dtype=np.int64)
         self._in_pos = getattr(graph, "in_pos", None)
         look = np.asarray(getattr(graph, "lookahead", (0, 0)), dtype=np.int64).reshape(-1)
-        self._look = np.broadcast_to(look, (2,)).copy()
+        hold = look[2:3] if len(look) > 2 else np.array([-1])  # -1: fixed pairs never held
+        self._look = np.concatenate([np.broadcast_to(look[:2], (2,)), hold]).astype(np.int64)
         self._gated = len(self._pair_state0) > 0
         self._edge_on = self._edge_on0.copy()
         self._pair_state = self._pair_state0.copy()
@@ -193,12 +194,22 @@ class ADGTracker:
         self._next[:] = self._first
         self._count[0] = 0  # completions through the kernel
         self._py_count = 0  # completions through complete()
-        blocked = np.append(np.flatnonzero(self._pending > 0), self._total)
+        blocked = np.append(np.flatnonzero((self._pending > 0) | self._held0()), self._total)
         self._front[:] = np.minimum(blocked[np.searchsorted(blocked, self._first)], self._ends)
         if self._gated and hasattr(self, "_kernel_state"):
             from mapf_gym.adg.tracker_kernels import settle_gates
 
             settle_gates(self._kernel_state, np.zeros(self._n, dtype=bool))
+
+    def _held0(self) -> np.ndarray:
+        """Arrivals held back at the start (see ``hold`` in :mod:`.tracker_kernels`), bool [A]."""
+        held = np.zeros(self._total, dtype=bool)
+        hold = int(self._look[2])
+        fixed = np.flatnonzero(self._pair_state != PAIR_OPEN)
+        if hold >= 0 and len(fixed):
+            a = self._pair_arrive[fixed, self._pair_state[fixed].astype(np.int64)]
+            held[a[self._first[self._robot_of[a]] < a - hold]] = True
+        return held
 
     # ---- per-action API -------------------------------------------------------------------
 

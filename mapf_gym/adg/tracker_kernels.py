@@ -11,8 +11,11 @@ both robots' arrivals. When a robot's frontier reaches its gated arrival, nothin
 pending and the robot within ``K_LOOKAHEAD[side]`` actions of it (side 0: the plan's first
 robot, 1: the second), the robot claims the pass: the
 other direction is switched off, atomically inside this single-threaded pass, so the two
-robots can never both be released into the shared location. A plain ADG has every flag on
-and no gates; the kernel then behaves exactly as before.
+robots can never both be released into the shared location. If ``K_LOOKAHEAD[2]`` is
+``h >= 0``, the first robot's arrival of each *fixed* pair is held the same way until the
+robot is within ``h`` actions of it, so that the pair stays switchable until then (a hold
+waits only on the robot's own progress, so it never deadlocks). A plain ADG has every flag
+on and no gates; the kernel then behaves exactly as before.
 
 Kept apart from :mod:`mapf_gym.adg.tracker` so that importing :mod:`mapf_gym.adg` does not
 import numba.
@@ -45,6 +48,22 @@ def _claimable(g, state):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def _held(g, hold, state):  # pragma: no cover - compiled
+    """Whether ``g`` is the first robot's arrival of a fixed pair, still held back.
+
+    The release waits until the robot is within ``hold`` actions, which keeps the pair's
+    order switchable (:meth:`~mapf_gym.adg.switching.PassingTracker.flip`) till then.
+    """
+    p = state[K_GATE][g]
+    if p < 0:
+        return False
+    side = state[K_PAIR_STATE][p]
+    if side == PAIR_OPEN or state[K_PAIR_ARRIVE][p, side] != g:
+        return False
+    return state[K_NEXT][state[K_ROBOT][g]] < g - hold
+
+
+@njit(cache=True)
 def advance_front(r, state):  # pragma: no cover - compiled
     """Move robot ``r``'s frontier over satisfied actions, claiming open passes on the way.
 
@@ -55,8 +74,11 @@ def advance_front(r, state):  # pragma: no cover - compiled
     g = front[r]
     start = g
     end = ends[r]
+    hold = state[K_LOOKAHEAD][2]
     while g < end:
         if pending[g] == 0:
+            if hold >= 0 and _held(g, hold, state):
+                break
             g += 1
             continue
         side = _claimable(g, state)

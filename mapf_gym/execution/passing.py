@@ -30,7 +30,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from mapf_gym.adg.arrays import PairState
 from mapf_gym.errors import ConfigError
 from mapf_gym.execution.executor import ADGExecutor
 
@@ -40,6 +39,10 @@ if TYPE_CHECKING:  # pragma: no cover
     from mapf_gym.execution.protocol import ActionGraph, Controller, PhysicsWorld
     from mapf_gym.seeding import Seed
     from mapf_gym.sim.uncertainty import Uncertainty
+
+
+#: The re-optimisations :class:`STPGExecutor` offers (its ``search`` option).
+SEARCHES = ("search", "greedy")
 
 
 def passing_orders_of(adg: ActionGraph) -> PassingOrders:
@@ -110,7 +113,7 @@ class BTPGExecutor(ADGExecutor):
         return self.tracker.pair_state
 
 
-class STPGExecutor(ADGExecutor):
+class STPGExecutor(BTPGExecutor):
     """Passing orders re-optimised online (see the module docstring).
 
     Args:
@@ -121,14 +124,25 @@ class STPGExecutor(ADGExecutor):
             delayed.
         assumed_delay: total length assumed for an observed delay, s (its remaining part
             enters the prediction).
-        max_flips: most flips tried per re-optimisation.
-        min_gain: smallest local gain (s) worth trying a flip for.
+        search: ``"search"`` (the bounded best-first search over pair groups) or
+            ``"greedy"`` (the greedy pass alone), see :mod:`mapf_gym.adg.reorder`.
+        max_groups: most pair groups the search decides per round.
+        max_nodes: most predictions the search evaluates per round.
+        max_flips: most single flips the greedy pass tries per round.
+        min_gain: smallest local gain (s) worth trying a single flip for.
         min_interval: fewest simulated seconds between two re-optimisations.
+        open_bidirectional: start from the BTPG (its bidirectional pairs open, taken first
+            come first served as by ``btpg``); else every pair starts in the plan's order.
+        hold: release the plan's first robot of a fixed pair into the shared location only
+            once it is within ``hold`` actions of it (``None``: as soon as the ADG would),
+            so that the order stays switchable until then.
+        lookahead, reverse_lookahead: as for :class:`BTPGExecutor` (open pairs).
         **kwargs: the keyword options of :class:`ADGExecutor`.
 
     Attributes:
-        num_flips: flips made since the last reset.
+        num_flips: pairs flipped since the last reset.
         num_rounds: re-optimisations since the last reset.
+        num_nodes: search predictions since the last reset.
     """
 
     def __init__(
@@ -141,27 +155,40 @@ class STPGExecutor(ADGExecutor):
         *,
         period: float | None = None,
         detect_delay: float = 1.0,
-        assumed_delay: float = 3.0,
+        assumed_delay: float = 5.0,
+        search: str = "search",
+        max_groups: int = 12,
+        max_nodes: int = 64,
         max_flips: int = 8,
         min_gain: float = 0.5,
-        min_interval: float = 5.0,
+        min_interval: float = 1.0,
+        open_bidirectional: bool = True,
+        hold: int = 3,
         **kwargs: float | None,
     ):
         if period is not None and not _non_negative("period", period) > 0:
             raise ConfigError(f"period must be positive, got {period}")
+        if search not in SEARCHES:
+            raise ConfigError(f"search must be one of {', '.join(SEARCHES)}, got {search!r}")
         self.period = None if period is None else float(period)
         self.detect_delay = _non_negative("detect_delay", detect_delay)
         self.assumed_delay = _non_negative("assumed_delay", assumed_delay)
         self.min_gain = _non_negative("min_gain", min_gain)
         self.min_interval = _non_negative("min_interval", min_interval)
+        self.search = search
+        self.max_groups = _count("max_groups", max_groups)
+        self.max_nodes = _count("max_nodes", max_nodes)
         self.max_flips = _count("max_flips", max_flips)
+        self.open_bidirectional = bool(open_bidirectional)
+        self.hold = -1 if hold is None else _count("hold", hold)
         super().__init__(world, adg, controller, uncertainty, rng, **kwargs)
 
     def _make_tracker(self, adg: ActionGraph) -> PassingTracker:
         from mapf_gym.adg.features import nominal_durations
 
         self._duration = np.ascontiguousarray(nominal_durations(adg, self.robot))
-        return passing_orders_of(adg).with_states(False).tracker()
+        orders = passing_orders_of(adg)
+        return orders.with_states(self.open_bidirectional, self.lookahead, self.hold).tracker()
 
     def warm_up(self) -> None:
         """Compile the step's kernels and the re-optimisation's (prediction, gains, check)."""
@@ -178,7 +205,8 @@ class STPGExecutor(ADGExecutor):
         """As :meth:`ADGExecutor.reset`; also forgets observed delays and flips."""
         self._stopped = np.zeros(int(adg.num_robots if adg is not None else self.num_robots))
         self._last_round = -np.inf
-        self.num_flips = self.num_rounds = 0
+        self._seen = False
+        self.num_flips = self.num_rounds = self.num_nodes = 0
         super().reset(seed, adg=adg)
 
     def _simulate(self, v_cmd: np.ndarray, w_cmd: np.ndarray, ceiling: np.ndarray | None) -> bool:
@@ -190,6 +218,7 @@ class STPGExecutor(ADGExecutor):
     def _observe(self) -> None:
         """Track robots standing still with work released; re-optimise when one is delayed.
 
+        A delay seen within ``min_interval`` of the last round waits for the next one.
         Robots the policy holds are not delayed (their stop is the policy's choice).
         """
         w, dt = self.world, self.robot.control_dt
@@ -198,50 +227,32 @@ class STPGExecutor(ADGExecutor):
         was = self._stopped
         self._stopped = np.where(busy & still, was + dt, 0.0)
         now = float(w.time)
-        seen = bool(np.any((self._stopped >= self.detect_delay) & (was < self.detect_delay)))
+        self._seen |= bool(np.any((self._stopped >= self.detect_delay) & (was < self.detect_delay)))
         due = self.period is not None and now - self._last_round >= self.period
-        if (seen or due) and now - self._last_round >= self.min_interval:
-            self._last_round = now
+        if (self._seen or due) and now - self._last_round >= self.min_interval:
+            self._last_round, self._seen = now, False
             self._reoptimise(now)
 
     def _reoptimise(self, now: float) -> None:
-        """One greedy round: the best local flips, kept if the prediction confirms them."""
+        """One round: the search (or the greedy pass) and its flips, applied group by group."""
+        from mapf_gym.adg.reorder import Forecast, greedy_orders, search_orders
+
         tr = self.tracker
         self.num_rounds += 1
         delayed = self._stopped >= self.detect_delay
         delay = np.where(delayed, np.maximum(self.assumed_delay - self._stopped, 0.0), 0.0)
-        finish = np.empty(len(self._duration))
-        best = tr.predict(now, delay, self._duration, finish=finish)
-        gains = tr.flip_gains(now, delay, self._duration, finish)
-        order = np.argsort(-gains, kind="stable")[: self.max_flips]
-        tried = self._trial_flips(order[gains[order] > self.min_gain].tolist())
-        for flips in (tried, tried[:1]):  # all of them, else the best one alone
-            if not flips:
-                return
-            trial = tr.edge_flags()
-            for p in flips:
-                first = int(tr.pair_state[p])
-                trial[tr.orders.pair_edge[p, first]] = False
-                trial[tr.orders.pair_edge[p, 1 - first]] = True
-            if tr.predict(now, delay, self._duration, edge_on=trial) < best - 1e-9:
-                for p in flips:
-                    self.num_flips += int(tr.flip(p))
-                self._replan_robots(tr.take_changed())
-                return
-
-    def _trial_flips(self, candidates: list[int]) -> list[int]:
-        """The candidates that flip together without a cycle (checked one by one)."""
-        tr, o = self.tracker, self.tracker.orders
-        trial, kept, back = tr.edge_flags(), [], -np.inf
-        for p in candidates:
-            if tr.closes_cycle(p, trial, back):
-                continue
-            first = int(tr.pair_state[p])
-            trial[o.pair_edge[p, first]], trial[o.pair_edge[p, 1 - first]] = False, True
-            kept.append(p)
-            if first == PairState.FORWARD:
-                back = max(back, float(o.planned_time[o.pair_depart[p, 1]]))
-        return kept
+        fc = Forecast(now, delay, self._duration)
+        if self.search == "greedy":
+            result = greedy_orders(tr, fc, self.max_flips, self.min_gain)
+        else:
+            result = search_orders(
+                tr, fc, self.max_groups, self.max_nodes, self.max_flips, self.min_gain
+            )
+        self.num_nodes += result.nodes
+        for group in result.groups:
+            if tr.flip_group(group):
+                self.num_flips += len(group)
+        self._replan_robots(tr.take_changed())
 
     def _replan_robots(self, robots: np.ndarray) -> None:
         """Re-plan the robots whose releases grew outside the control step (flagged changed)."""
