@@ -11,16 +11,20 @@ executor against ``adg`` measured in the same run, after building its graph.
 
 Bounded by default (100 robots, 2 seeds, two rates): a few minutes on 2 cores. The issue's
 full grid is ``--robots 100 400 --seeds 5 --rates 0.005 0.02 0.05``. On a shared machine the
-wall-time figures are noisy; the ratios are measured in the same run.
+wall-time figures are noisy; the ratios are measured in the same run. With ``--out FILE``
+each run is appended to FILE (JSON lines) as it ends and runs already there are reused,
+so a long grid can be stopped and resumed (the table is printed from the file's runs).
 
 Usage::
 
     python benchmarks/executors.py [--maps warehouse random room] [--robots 100 400]
+        [--out runs.jsonl] [--skip-aet | --skip-steps]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from pathlib import Path
 
@@ -61,17 +65,42 @@ def conditions(args: argparse.Namespace) -> list[tuple[str, object]]:
     return out
 
 
-def aet_row(plan: Plan, inst: object, unc: object, seeds: int) -> tuple[float, list[float], int]:
-    """Mean adg AET (s), btpg / stpg change against it (%), and contacts summed."""
+def run_key(short: str, robots: int, label: str, seed: int, executor: str) -> str:
+    """The key of one run in the ``--out`` file."""
+    return f"{short}|{robots}|{label}|{seed}|{executor}"
+
+
+def load_runs(path: Path | None) -> dict[str, dict]:
+    """The runs recorded so far in ``path`` (JSON lines), by :func:`run_key`."""
+    if path is None or not path.exists():
+        return {}
+    runs = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    return {r["key"]: r for r in runs}
+
+
+def aet_row(plan: Plan, inst: object, unc: object, key: tuple, args: argparse.Namespace):
+    """Mean adg AET (s), btpg / stpg change against it (%), and contacts summed.
+
+    Each run is appended to ``args.out`` as soon as it ends; runs found there are reused.
+    """
+    done = load_runs(args.out)
     aet: dict[str, list[float]] = {e: [] for e in EXECUTORS}
     contacts = 0
-    for seed in range(seeds):
+    for seed in range(args.seeds):
         for e in EXECUTORS:
-            res = execute(plan, inst, uncertainty=unc, seed=seed, executor=e)
-            if res.status != "completed":
-                raise SystemExit(f"{e} seed {seed}: {res.status}: {res.message}")
-            aet[e].append(res.aet)
-            contacts += res.contacts
+            k = run_key(*key, seed, e)
+            if k not in done:
+                begin = time.perf_counter()
+                res = execute(plan, inst, uncertainty=unc, seed=seed, executor=e)
+                if res.status != "completed":
+                    raise SystemExit(f"{k}: {res.status}: {res.message}")
+                done[k] = dict(key=k, aet=res.aet, contacts=int(res.contacts))
+                done[k]["wall_s"] = round(time.perf_counter() - begin, 1)
+                if args.out is not None:
+                    with args.out.open("a") as f:
+                        f.write(json.dumps(done[k]) + "\n")
+            aet[e].append(done[k]["aet"])
+            contacts += done[k]["contacts"]
     base = float(np.mean(aet["adg"]))
     rel = [100.0 * (float(np.mean(aet[e])) / base - 1.0) for e in ("btpg", "stpg")]
     return base, rel, contacts
@@ -81,11 +110,11 @@ def aet_table(args: argparse.Namespace) -> None:
     """Print mean AET per executor and the change against adg, as a Markdown table."""
     print("| map | robots | condition | adg AET (s) | btpg | stpg | contacts |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
-    for short in args.maps:
-        for robots in args.robots:
+    for robots in args.robots:
+        for short in args.maps:
             plan, inst = load(MAPS[short], robots)
             for label, unc in conditions(args):
-                base, rel, contacts = aet_row(plan, inst, unc, args.seeds)
+                base, rel, contacts = aet_row(plan, inst, unc, (short, robots, label), args)
                 print(
                     f"| {short} | {robots} | {label} | {base:.1f} | {rel[0]:+.2f} % | "
                     f"{rel[1]:+.2f} % | {contacts} |",
@@ -135,11 +164,17 @@ def main() -> None:
     ap.add_argument("--step-robots", type=int, default=1000)
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--skip-aet", action="store_true", help="only the step cost")
+    ap.add_argument("--skip-steps", action="store_true", help="only the AET table")
+    ap.add_argument(
+        "--out", type=Path, default=None,
+        help="append each run to this JSON-lines file, and reuse the runs found in it",
+    )  # fmt: skip
     args = ap.parse_args()
     print("(machine shared with other jobs: wall times are noisy, ratios are same-run)")
     if not args.skip_aet:
         aet_table(args)
-    step_cost(args)
+    if not args.skip_steps:
+        step_cost(args)
 
 
 if __name__ == "__main__":

@@ -8,7 +8,10 @@
   past the planned time ``bound``: every dependency except reversed ones goes forward in
   planned time, so beyond the latest source of a reversed one nothing can lead back.
 * :func:`mark_bidirectional`: the BTPG marking of Su, Veerapaneni and Li (AAAI 2024).
-* :func:`predict_finish`: predicted finish times of the remaining actions (longest paths).
+* :func:`predict_finish`: predicted finish times of the remaining actions (longest paths);
+  :func:`raise_finish` updates them incrementally when dependencies are added.
+* :func:`pair_gains`: the local gain of reversing each pair; :func:`window_pairs`: the
+  pairs inside the prediction window.
 """
 
 from __future__ import annotations
@@ -148,7 +151,7 @@ def mark_bidirectional(
 @njit(cache=True)
 def predict_finish(
     now, start_delay, duration, delivered, robot_of, first, limit, succ_ptr, succ, edge_on,
-    finish,
+    finish, inside, indeg, start,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Predicted finish time of the actions in a receding window (longest paths, Kahn order).
 
@@ -158,7 +161,9 @@ def predict_finish(
     action starts when its robot's previous action and its dependencies that are on have
     finished, and lasts ``duration`` (s). ``finish`` (float ``[A]``) receives the
     predicted finish times of the window's actions; the other arguments are the tracker's
-    state and graph arrays.
+    state and graph arrays. ``inside`` (bool), ``indeg`` (int) and ``start`` (float) are
+    ``[A]`` scratch arrays, all False / 0 on entry and on return (only the window's entries
+    are touched, so a call costs O(window), not O(A)).
 
     Returns:
         Sum over robots of the predicted finish of their window's last action (s; ``now``
@@ -166,9 +171,6 @@ def predict_finish(
     """
     n = len(first)
     a = len(robot_of)
-    inside = np.zeros(a, dtype=np.bool_)
-    indeg = np.zeros(a, dtype=np.int64)
-    start = np.zeros(a)
     size = 0
     for r in range(n):
         for u in range(first[r], limit[r]):
@@ -212,19 +214,22 @@ def predict_finish(
                 if indeg[w] == 0:
                     queue[tail] = w
                     tail += 1
-    if head < size:
-        return np.inf
     total = 0.0
     for r in range(n):
         last = limit[r] - 1
         total += finish[last] if last >= first[r] and inside[last] else now
-    return total
+    for r in range(n):  # restore the scratch arrays
+        for u in range(first[r], limit[r]):
+            inside[u] = False
+            indeg[u] = 0
+            start[u] = 0.0
+    return np.inf if head < size else total
 
 
 @njit(cache=True)
 def pair_gains(
     now, start_delay, duration, finish, state, pair_arrive, pair_depart, pair_edge, edge_on,
-    edge_src, in_ptr, in_pos, delivered, front, robot_of, limit,
+    edge_src, in_ptr, in_pos, delivered, front, robot_of, limit, pairs,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Predicted gain (s) of reversing each fixed, unsettled pair; ``-inf`` for the others.
 
@@ -233,10 +238,11 @@ def pair_gains(
     time it would be ready without the pair); reversed, it would pass right away and the
     first robot would wait ``max(0, R_s + visit_s - S_f)``. The gain is the difference, a
     local estimate that the caller checks against the whole prediction. Only pairs whose
-    four actions lie inside the prediction window (before ``limit`` of their robot) count.
+    four actions lie inside the prediction window (before ``limit`` of their robot) count,
+    and only those listed in ``pairs``.
     """
     gains = np.full(len(state), -np.inf)
-    for p in range(len(state)):
+    for p in pairs:
         f = state[p]
         if f > 1:
             continue  # open
@@ -263,3 +269,89 @@ def pair_gains(
         visit = finish[d_s] - start_s
         gains[p] = wait - max(0.0, ready + visit - start_f)
     return gains
+
+
+@njit(cache=True)
+def window_pairs(gate, first, limit, num_pairs):  # pragma: no cover - compiled
+    """Pairs with an arrival among the actions ``first[r]:limit[r]`` of some robot ``r``.
+
+    Returns:
+        Their ids, int ``[k]``, ascending.
+    """
+    seen = np.zeros(num_pairs, dtype=np.bool_)
+    for r in range(len(first)):
+        for u in range(first[r], limit[r]):
+            if gate[u] >= 0:
+                seen[gate[u]] = True
+    return np.flatnonzero(seen)
+
+
+@njit(cache=True)
+def _inside(u, delivered, robot_of, first, limit):  # pragma: no cover - compiled
+    r = robot_of[u]
+    return first[r] <= u < limit[r] and not delivered[u]
+
+
+@njit(cache=True)
+def raise_finish(
+    base, finish, touched, duration, delivered, robot_of, first, limit, succ_ptr, succ,
+    edge_on, add_src, add_dst, cap,
+):  # fmt: skip  # pragma: no cover - compiled
+    """Predicted finish times after adding dependencies to a prediction (incremental).
+
+    ``base`` holds the finish times :func:`predict_finish` computed under ``edge_on`` over
+    the window ``first[r]:limit[r]``. Adding the dependencies ``add_src[k] -> add_dst[k]``
+    can only delay actions; the delays are pushed forward from the added targets along
+    robot chains, the dependencies that are on and the added ones, so the cost is the size
+    of the part that moves, not the window's. ``finish`` (float ``[A]``) must equal ``base``
+    on entry and receives the new times; ``touched`` (int scratch, at least ``cap``
+    entries) receives the actions that moved (restore ``finish`` from ``base`` there).
+
+    Returns:
+        (change of the sum over robots of the window's last finish, s; number of touched
+        entries), the change ``inf`` when more than ``cap`` updates were needed (a cycle).
+    """
+    delta, count, updates = 0.0, 0, 0
+    size = 8 * cap + len(add_src) + 1
+    act = np.empty(size, dtype=np.int64)
+    val = np.empty(size)
+    top = 0
+    for k in range(len(add_src)):
+        u, w = add_src[k], add_dst[k]
+        if _inside(u, delivered, robot_of, first, limit) and _inside(
+            w, delivered, robot_of, first, limit
+        ):
+            act[top], val[top] = w, finish[u] + duration[w]
+            top += 1
+    while top > 0:
+        top -= 1
+        w, v = act[top], val[top]
+        if v <= finish[w]:
+            continue
+        updates += 1
+        if updates > cap:
+            return np.inf, count
+        if finish[w] == base[w]:
+            touched[count] = w
+            count += 1
+        r = robot_of[w]
+        if w == limit[r] - 1:
+            delta += v - finish[w]
+        finish[w] = v
+        if top + succ_ptr[w + 1] - succ_ptr[w] + 1 + len(add_src) >= size:
+            return np.inf, count  # out of stack: treated as a cycle (never accepted)
+        nxt = w + 1
+        if nxt < limit[r] and not delivered[nxt]:
+            act[top], val[top] = nxt, v + duration[nxt]
+            top += 1
+        for e in range(succ_ptr[w], succ_ptr[w + 1]):
+            x = succ[e]
+            if edge_on[e] and _inside(x, delivered, robot_of, first, limit):
+                act[top], val[top] = x, v + duration[x]
+                top += 1
+        for k in range(len(add_src)):
+            x = add_dst[k]
+            if add_src[k] == w and _inside(x, delivered, robot_of, first, limit):
+                act[top], val[top] = x, v + duration[x]
+                top += 1
+    return delta, count

@@ -38,6 +38,8 @@ from mapf_gym.adg.switching import PassingTracker
 
 #: Slack (s) under which a predicted wait counts as none.
 EPS = 1e-9
+#: Most actions one cycle check of a candidate scans (beyond: treated as a cycle).
+CHECK_BUDGET = 2_000
 
 
 @dataclass(frozen=True)
@@ -97,7 +99,7 @@ def _acyclic_prefix(tr: PassingTracker, groups: list[np.ndarray]) -> list[np.nda
     """The groups that flip one after the other without a cycle (the others are dropped)."""
     flags, kept, back = tr.edge_flags(), [], -np.inf
     for g in groups:
-        if tr.group_closes_cycle(g, flags, back):
+        if tr.group_closes_cycle(g, flags, back, budget=CHECK_BUDGET):
             continue
         _set(tr, flags, g, True)
         back = max(back, _back_time(tr, g))
@@ -112,8 +114,30 @@ def _objective_of(tr: PassingTracker, fc: Forecast, groups: list[np.ndarray]) ->
     return _predict(tr, fc, flags)
 
 
+@dataclass(frozen=True)
+class _Root:
+    """The prediction every decision starts from (open pairs relaxed)."""
+
+    flags: np.ndarray  # bool [E]
+    finish: np.ndarray  # float [A], s
+    value: float  # s
+    gains: np.ndarray  # float [P], s
+
+
+def _root(tr: PassingTracker, fc: Forecast) -> _Root:
+    flags = tr.prediction_flags()
+    finish = np.empty(len(fc.duration))
+    value = _predict(tr, fc, flags, finish)
+    gains = tr.flip_gains(fc.now, fc.start_delay, fc.duration, finish, edge_on=flags)
+    return _Root(flags, finish, value, gains)
+
+
 def greedy_orders(
-    tr: PassingTracker, fc: Forecast, max_flips: int = 8, min_gain: float = 0.5
+    tr: PassingTracker,
+    fc: Forecast,
+    max_flips: int = 8,
+    min_gain: float = 0.5,
+    root: _Root | None = None,
 ) -> Reordering:
     """The greedy improvement (see the module docstring).
 
@@ -122,11 +146,10 @@ def greedy_orders(
         fc: the forecast.
         max_flips: most pairs tried.
         min_gain: smallest local gain (s) worth trying a pair for.
+        root: the prediction to start from (computed when not given).
     """
-    flags = tr.prediction_flags()
-    finish = np.empty(len(fc.duration))
-    base = _predict(tr, fc, flags, finish)
-    gains = tr.flip_gains(fc.now, fc.start_delay, fc.duration, finish, edge_on=flags)
+    root = _root(tr, fc) if root is None else root
+    base, gains = root.value, root.gains
     order = np.argsort(-gains, kind="stable")[:max_flips]
     picked = [np.array([p]) for p in order[gains[order] > min_gain].tolist()]
     tried = _acyclic_prefix(tr, picked)
@@ -138,30 +161,29 @@ def greedy_orders(
     return Reordering([], base, base)
 
 
-def candidate_groups(
-    tr: PassingTracker, fc: Forecast, flags: np.ndarray, finish: np.ndarray, limit: int
-) -> list[np.ndarray]:
+def candidate_groups(tr: PassingTracker, gains: np.ndarray, limit: int) -> list[np.ndarray]:
     """The groups worth deciding: those where a second robot waits, best local gain first.
 
-    A group is every unsettled fixed pair in the horizon with the same first and second
-    robot; only groups that flip without a cycle on their own are returned (at most
-    ``limit``).
+    ``gains`` are :meth:`~PassingTracker.flip_gains` (finite where the second robot waits).
+
+    A group is every unsettled fixed pair with the same first and second robot. Of the
+    ``limit`` best, those that flip without a cycle on their own are returned (a check
+    scanning more than :data:`CHECK_BUDGET` actions counts as a cycle).
     """
-    gains = tr.flip_gains(fc.now, fc.start_delay, fc.duration, finish, edge_on=flags)
     waiting = np.flatnonzero(np.isfinite(gains))
     if len(waiting) == 0 or limit == 0:
         return []
-    pool = np.flatnonzero(tr.switchable())
+    pool = np.flatnonzero(tr.switchable(in_window=False))
     key = _group_key(tr, pool)
     wkey = _group_key(tr, waiting)
     best = {}
     for k, g in zip(wkey.tolist(), gains[waiting].tolist()):
         best[k] = max(best.get(k, -np.inf), g)
-    ranked = sorted(best, key=lambda k: (-best[k], k))
+    ranked = sorted(best, key=lambda k: (-best[k], k))[:limit]
     out, flags_now = [], tr.edge_flags()
     for k in ranked:
         group = pool[key == k]
-        if not tr.group_closes_cycle(group, flags_now):
+        if not tr.group_closes_cycle(group, flags_now, budget=CHECK_BUDGET):
             out.append(group)
             if len(out) == limit:
                 break
@@ -178,17 +200,29 @@ def _group_key(tr: PassingTracker, pairs: np.ndarray) -> np.ndarray:
 
 
 class _Search:
-    """Best-first search over keep (0) / flip (1) / relaxed (-1) decisions per group."""
+    """Best-first search over keep (0) / flip (1) / relaxed (-1) decisions per group.
+
+    Every node is evaluated incrementally from one prediction with all groups relaxed
+    (:meth:`PassingTracker.raise_prediction`): a decision only adds dependencies.
+    """
 
     def __init__(self, tr: PassingTracker, fc: Forecast, groups: list[np.ndarray]):
         self.tr, self.fc, self.groups = tr, fc, groups
-        self.base = tr.prediction_flags()
-        self.finish = np.empty(len(fc.duration))
-        self.nodes = 0
         o = tr.orders
-        self.sides = []  # per group: (a_first, d_first, a_second, d_second), current state
+        self.flags = tr.prediction_flags()
+        for g in groups:
+            self.flags[o.pair_edge[g].ravel()] = False
+        self.base = np.empty(len(fc.duration))
+        self.value = _predict(tr, fc, self.flags, self.base)
+        self.finish = self.base.copy()
+        self.cap = 4 * int((tr.window_end() - tr.next_action - tr.orders.offsets[:-1]).sum()) + 64
+        self.nodes = 1
+        inside = tr.switchable()
+        self.sides, self.edges = [], []  # per group: its pairs' actions; the entries to add
         for g in groups:
             f = tr.pair_state[g].astype(np.int64)
+            self.edges.append((o.pair_edge[g, f], o.pair_edge[g, 1 - f]))
+            f, g = f[inside[g]], g[inside[g]]  # beyond the horizon nothing is predicted
             self.sides.append(
                 (o.pair_arrive[g, f], o.pair_depart[g, f], o.pair_arrive[g, 1 - f],
                  o.pair_depart[g, 1 - f])
@@ -197,19 +231,19 @@ class _Search:
     def evaluate(self, decision: tuple[int, ...]) -> tuple[float, tuple[int, ...] | int | None]:
         """(lower bound, the completed decision, else the first conflicting group's index).
 
-        The second item is None when the flags have a cycle inside the horizon (value inf).
+        The second item is None when the decision closes a cycle inside the horizon.
         """
-        flags = self.base.copy()
-        for g, d in zip(self.groups, decision):
-            if d < 0:
-                flags[self.tr.orders.pair_edge[g].ravel()] = False
-            else:
-                _set(self.tr, flags, g, bool(d))
+        added = [self.edges[i][d] for i, d in enumerate(decision) if d >= 0]
+        edges = np.concatenate(added) if added else np.zeros(0, dtype=np.int64)
         self.nodes += 1
-        value = _predict(self.tr, self.fc, flags, self.finish)
-        if not np.isfinite(value):
-            return value, None
-        return value, self._complete(decision)
+        tr = self.tr
+        delta = tr.raise_prediction(
+            self.base, self.finish, self.fc.duration, edges, self.flags, self.cap
+        )
+        done = self._complete(decision) if np.isfinite(delta) else None
+        moved = tr.last_touched
+        self.finish[moved] = self.base[moved]
+        return self.value + delta, done
 
     def _complete(self, decision: tuple[int, ...]) -> tuple[int, ...] | int:
         """The decision with every relaxed group settled by the times, or the first conflict."""
@@ -231,8 +265,8 @@ class _Search:
         """Best (value, decision) found below ``incumbent``, or (incumbent, None)."""
         tick = itertools.count()
         root = (-1,) * len(self.groups)
-        value, done = self.evaluate(root)
-        queue = [(value, next(tick), root, done)]
+        done = self._complete(root)
+        queue = [(self.value, next(tick), root, done)]
         while queue:
             value, _, decision, done = heapq.heappop(queue)
             if value >= incumbent - EPS:
@@ -244,7 +278,7 @@ class _Search:
             for choice in (0, 1):
                 child = decision[:done] + (choice,) + decision[done + 1 :]
                 v, c = self.evaluate(child)
-                if np.isfinite(v):
+                if c is not None:
                     heapq.heappush(queue, (v, next(tick), child, c))
         return incumbent, None
 
@@ -275,11 +309,9 @@ def search_orders(
         max_flips: the greedy's (:func:`greedy_orders`).
         min_gain: the greedy's.
     """
-    greedy = greedy_orders(tr, fc, max_flips, min_gain)
-    flags = tr.prediction_flags()
-    finish = np.empty(len(fc.duration))
-    _predict(tr, fc, flags, finish)
-    groups = candidate_groups(tr, fc, flags, finish, max_groups)
+    root = _root(tr, fc)
+    greedy = greedy_orders(tr, fc, max_flips, min_gain, root)
+    groups = candidate_groups(tr, root.gains, max_groups)
     if not groups:
         return greedy
     search = _Search(tr, fc, groups)

@@ -69,6 +69,10 @@ class PassingTracker(ADGTracker):
         self._flip_changed = np.zeros(n, dtype=bool)
         self.horizon = HORIZON
         super().__init__(orders)
+        self._touched = np.empty(0, dtype=np.int64)
+        self.last_touched = self._touched
+        a = self._total  # scratch of :meth:`predict`, zero between calls
+        self._predict_scratch = (np.zeros(a, dtype=bool), np.zeros(a, dtype=np.int64), np.zeros(a))
 
     def reset(self) -> None:
         """Forget every completion, claim and flip."""
@@ -112,7 +116,9 @@ class PassingTracker(ADGTracker):
         """Whether flipping ``pair`` now is legal: fixed, unsettled and cycle-free."""
         return self._flippable(pair) and not self.closes_cycle(pair, self._edge_on)
 
-    def closes_cycle(self, pair: int, edge_on: np.ndarray, max_back: float = -np.inf) -> bool:
+    def closes_cycle(
+        self, pair: int, edge_on: np.ndarray, max_back: float = -np.inf, budget: int = FLIP_BUDGET
+    ) -> bool:
         """Whether flipping fixed ``pair`` under the flags ``edge_on`` would close a cycle.
 
         Args:
@@ -120,6 +126,7 @@ class PassingTracker(ADGTracker):
             edge_on: dependency flags (the tracker's, or a caller's trial copy).
             max_back: latest planned source time of the dependencies going back in planned
                 time that ``edge_on`` has on beyond the tracker's own (trial flips).
+            budget: most actions the search scans; beyond it a cycle is assumed.
         """
         o = self.orders
         first = int(self._pair_state[pair])
@@ -131,7 +138,7 @@ class PassingTracker(ADGTracker):
                 d_second,
                 o.pair_edge[pair, first],
                 bound,
-                FLIP_BUDGET,
+                int(budget),
                 self._robot_of,
                 self._ends,
                 o.planned_time,
@@ -163,7 +170,11 @@ class PassingTracker(ADGTracker):
         return done
 
     def group_closes_cycle(
-        self, pairs: np.ndarray, edge_on: np.ndarray, max_back: float = -np.inf
+        self,
+        pairs: np.ndarray,
+        edge_on: np.ndarray,
+        max_back: float = -np.inf,
+        budget: int = FLIP_BUDGET,
     ) -> bool:
         """Whether flipping the fixed ``pairs`` together under ``edge_on`` would close a cycle.
 
@@ -175,6 +186,7 @@ class PassingTracker(ADGTracker):
             pairs: int ``[k]`` pairs, each in its current fixed state.
             edge_on: dependency flags before the flips (not modified).
             max_back: as for :meth:`closes_cycle`.
+            budget: as for :meth:`closes_cycle` (per pair).
         """
         o = self.orders
         first = self._pair_state[pairs].astype(np.int64)
@@ -184,7 +196,7 @@ class PassingTracker(ADGTracker):
         back = first == PairState.FORWARD
         if back.any():
             max_back = max(max_back, float(o.planned_time[o.pair_depart[pairs[back], 1]].max()))
-        return any(self.closes_cycle(int(p), trial, max_back) for p in pairs)
+        return any(self.closes_cycle(int(p), trial, max_back, budget) for p in pairs)
 
     def flip_group(self, pairs: np.ndarray) -> bool:
         """Reverse the order of all ``pairs`` at once if that is legal; returns whether it did.
@@ -218,8 +230,12 @@ class PassingTracker(ADGTracker):
             raise ExecutionError(f"pair {pair} does not exist (there are {len(self._pair_state)})")
         return self._pair_state[pair] != PairState.OPEN and not self.settled(pair)
 
-    def switchable(self) -> np.ndarray:
-        """Pairs fixed, unsettled and inside the prediction window of both robots, bool ``[P]``."""
+    def switchable(self, in_window: bool = True) -> np.ndarray:
+        """Pairs fixed and unsettled (and inside both robots' prediction windows), bool ``[P]``.
+
+        Args:
+            in_window: only those inside the window of both robots.
+        """
         o = self.orders
         state = self._pair_state.astype(np.int64)
         fixed = state != PairState.OPEN
@@ -227,6 +243,8 @@ class PassingTracker(ADGTracker):
         ids = np.arange(len(state))
         a_first = o.pair_arrive[ids, side]
         settled = (a_first < self._front[self._robot_of[a_first]]) | self._delivered[a_first]
+        if not in_window:
+            return fixed & ~settled
         limit = self.window_end()[self._robot_of[o.pair_depart]]
         return fixed & ~settled & (o.pair_depart < limit).all(axis=1)
 
@@ -271,8 +289,9 @@ class PassingTracker(ADGTracker):
         out = np.empty(self._total) if finish is None else finish
         on = self._edge_on if edge_on is None else edge_on
         args = (self._delivered, self._robot_of, self._next, self.window_end())
+        scratch = self._predict_scratch
         total = _kernels().predict_finish(
-            float(now), start_delay, duration, *args, self._out_ptr, self._succ, on, out
+            float(now), start_delay, duration, *args, self._out_ptr, self._succ, on, out, *scratch
         )
         return float(total)
 
@@ -312,4 +331,48 @@ class PassingTracker(ADGTracker):
             *graph,
             *state,
             self.window_end(),
+            self.window_pairs(),
         )
+
+    def window_pairs(self) -> np.ndarray:
+        """Pairs with an arrival inside the prediction window, int ``[k]`` ascending."""
+        limit = self.window_end()
+        gate = self._gate
+        return _kernels().window_pairs(gate, self._next, limit, len(self._pair_state))
+
+    def raise_prediction(
+        self,
+        base: np.ndarray,
+        finish: np.ndarray,
+        duration: np.ndarray,
+        edges: np.ndarray,
+        edge_on: np.ndarray,
+        cap: int,
+    ) -> float:
+        """Change (s) of the predicted sum when the dependency entries ``edges`` are added.
+
+        See :func:`~mapf_gym.adg.passing_kernels.raise_finish`: ``base`` are the finish
+        times :meth:`predict` computed under ``edge_on`` (without ``edges``); ``finish``
+        (equal to ``base`` on entry) receives the new times and must be restored from
+        ``base`` at :attr:`last_touched` before the next call.
+
+        Args:
+            base: float ``[A]``, s.
+            finish: float ``[A]``, s.
+            duration: float ``[A]``: each action's expected duration, s.
+            edges: int ``[k]`` successor entries to add.
+            edge_on: the flags of the base prediction.
+            cap: most updates before a cycle is assumed (the change is then ``inf``).
+        """
+        o = self.orders
+        touched = self._touched
+        if len(touched) < cap:
+            touched = self._touched = np.empty(cap, dtype=np.int64)
+        src = np.ascontiguousarray(o.edge_src[edges])
+        dst = np.ascontiguousarray(o.type2_dst[edges])
+        delta, count = _kernels().raise_finish(
+            base, finish, touched, duration, self._delivered, self._robot_of, self._next,
+            self.window_end(), self._out_ptr, self._succ, edge_on, src, dst, int(cap),
+        )  # fmt: skip
+        self.last_touched = touched[:count]
+        return float(delta)

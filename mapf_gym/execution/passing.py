@@ -161,7 +161,7 @@ class STPGExecutor(BTPGExecutor):
         max_nodes: int = 64,
         max_flips: int = 8,
         min_gain: float = 0.5,
-        min_interval: float = 1.0,
+        min_interval: float = 2.0,
         open_bidirectional: bool = True,
         hold: int = 3,
         **kwargs: float | None,
