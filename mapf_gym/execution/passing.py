@@ -12,16 +12,19 @@ bookkeeping differs (a :class:`~mapf_gym.adg.switching.PassingTracker`).
   Two robots
   can never be released into the same location in one step: a claim switches the other
   direction off before anything else is delivered.
-* :class:`STPGExecutor` (switchable TPG, after Berndt et al. 2023): every pair starts in the
-  plan's order. When a robot is observed stopped with work released (a delay), or every
-  ``period`` seconds (at most every ``min_interval``), it re-optimises over a receding
-  horizon: it predicts the finish time of each robot's next actions (longest paths over the
-  dependencies, nominal durations, the stopped robots' remaining delay assumed
-  ``assumed_delay`` minus what was seen), ranks the unsettled pairs by the local gain of
-  reversing them, checks the best ``max_flips`` one by one for cycles (incrementally), and
-  keeps them if together they lower the predicted sum of finish times, else the best one
-  alone if it does (a greedy improvement). With nothing observed it never flips, so
-  without uncertainty it runs exactly as ``adg``.
+* :class:`STPGExecutor` (switchable TPG, after Berndt et al. 2023 and the switchable-edge
+  searches of Feng et al. 2024 and Jiang, Lin and Li 2025): it starts from the BTPG (the
+  bidirectional pairs open, taken first come first served) and holds back the release of
+  each fixed pair's first robot until that robot is ``hold`` actions away, so the order
+  stays switchable until then. When a robot is observed stopped with work released (a
+  delay), or every ``period`` seconds (at most every ``min_interval``), it re-optimises
+  over a receding horizon: it predicts the finish time of each robot's next actions
+  (longest paths over the dependencies, nominal durations, the stopped robots' remaining
+  delay assumed ``assumed_delay`` minus what was seen) and runs the bounded best-first
+  search of :func:`mapf_gym.adg.reorder.search_orders` over groups of pairs (all the
+  unsettled pairs between two robots flip together), started from the greedy pass's
+  result; the chosen groups are flipped, each after an incremental cycle check. With
+  nothing observed it never re-optimises.
 """
 
 from __future__ import annotations

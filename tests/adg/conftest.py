@@ -61,6 +61,18 @@ def check_against_dense(adg) -> set[tuple[int, int]]:
     return dense
 
 
+def dependency_graph(adg, orders, edge_on):
+    """The networkx graph of ``orders`` under ``edge_on``: robot chains and flagged entries."""
+    import networkx as nx
+
+    g = nx.DiGraph()
+    g.add_nodes_from(range(adg.num_actions))
+    same = np.flatnonzero(adg.robot[1:] == adg.robot[:-1])
+    g.add_edges_from(zip(same.tolist(), (same + 1).tolist()))
+    g.add_edges_from(zip(orders.edge_src[edge_on].tolist(), orders.type2_dst[edge_on].tolist()))
+    return g
+
+
 def load_smart(shared_dir: Path, name: str):
     """(plan, instance) of one smart-plans file."""
     from mapf_gym.maps import load_instance
@@ -85,4 +97,5 @@ def brute():
     b.dense_pairs = dense_pairs
     b.check = check_against_dense
     b.load_smart = load_smart
+    b.dependency_graph = dependency_graph
     return b

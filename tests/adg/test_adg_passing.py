@@ -13,16 +13,6 @@ from mapf_gym.maps import GridMap, Instance
 from mapf_gym.plan import Plan
 
 
-def _graph(adg, orders, edge_on):
-    """The dependency graph under ``edge_on`` (type-1 chains plus the flagged entries)."""
-    g = nx.DiGraph()
-    g.add_nodes_from(range(adg.num_actions))
-    same = np.flatnonzero(adg.robot[1:] == adg.robot[:-1])
-    g.add_edges_from(zip(same.tolist(), (same + 1).tolist()))
-    g.add_edges_from(zip(orders.edge_src[edge_on].tolist(), orders.type2_dst[edge_on].tolist()))
-    return g
-
-
 def _crossing():
     """Robot 0 drives east through (1, 1); robot 1 later drives south through it."""
     grid = GridMap.from_ascii("...\n...\n...")
@@ -74,7 +64,7 @@ def test_marked_pairs_are_acyclic_in_every_sampled_orientation(brute, shared):
         rev = marked[rng.random(len(marked)) < 0.5]
         on[orders.pair_edge[rev, 0]] = False
         on[orders.pair_edge[rev, 1]] = True
-        assert nx.is_directed_acyclic_graph(_graph(adg, orders, on))
+        assert nx.is_directed_acyclic_graph(brute.dependency_graph(adg, orders, on))
 
 
 @pytest.fixture(scope="module")
@@ -89,7 +79,7 @@ def small(brute, shared):
     max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 @given(ops=st.lists(st.tuples(st.integers(0, 10**6), st.integers(1, 6)), min_size=1, max_size=40))
-def test_legal_switches_keep_the_graph_acyclic_and_each_robots_order(small, ops):
+def test_legal_switches_keep_the_graph_acyclic_and_each_robots_order(brute, small, ops):
     """Any sequence of legal switches (interleaved with deliveries) stays safe."""
     adg, orders = small
     tr = orders.tracker()
@@ -100,9 +90,9 @@ def test_legal_switches_keep_the_graph_acyclic_and_each_robots_order(small, ops)
             trial = tr.edge_flags()
             first = int(tr.pair_state[p])
             trial[orders.pair_edge[p, first]], trial[orders.pair_edge[p, 1 - first]] = False, True
-            assert legal == nx.is_directed_acyclic_graph(_graph(adg, orders, trial))
+            assert legal == nx.is_directed_acyclic_graph(brute.dependency_graph(adg, orders, trial))
         assert tr.flip(p) == legal
-        assert nx.is_directed_acyclic_graph(_graph(adg, orders, tr.edge_flags()))
+        assert nx.is_directed_acyclic_graph(brute.dependency_graph(adg, orders, tr.edge_flags()))
         nxt = adg.offsets[:-1] + tr.next_action
         ready = np.flatnonzero(tr.frontier > tr.next_action)
         tr.deliver(nxt[ready[:batch]])

@@ -16,16 +16,6 @@ from mapf_gym.adg.reorder import Forecast, candidate_groups, greedy_orders, sear
 from mapf_gym.robot import RobotModel
 
 
-def _graph(adg, orders, edge_on):
-    """The dependency graph under ``edge_on`` (type-1 chains plus the flagged entries)."""
-    g = nx.DiGraph()
-    g.add_nodes_from(range(adg.num_actions))
-    same = np.flatnonzero(adg.robot[1:] == adg.robot[:-1])
-    g.add_edges_from(zip(same.tolist(), (same + 1).tolist()))
-    g.add_edges_from(zip(orders.edge_src[edge_on].tolist(), orders.type2_dst[edge_on].tolist()))
-    return g
-
-
 @pytest.fixture(scope="module")
 def small(brute, shared):
     """ADG, passing orders and nominal durations (s) of a 20-robot third-party plan."""
@@ -48,9 +38,9 @@ def _midway(adg, orders, seed, hold=3, rounds=None):
     return tr, delay
 
 
-def _acyclic(adg, orders, tr):
+def _acyclic(brute, adg, orders, tr):
     flags = tr.prediction_flags()  # open pairs aside: any orientation of theirs is acyclic
-    return nx.is_directed_acyclic_graph(_graph(adg, orders, flags))
+    return nx.is_directed_acyclic_graph(brute.dependency_graph(adg, orders, flags))
 
 
 def test_held_release_waits_until_the_robot_is_near(small):
@@ -69,7 +59,7 @@ def test_held_release_waits_until_the_robot_is_near(small):
     assert tr.frontier[r] > g - adg.offsets[r] or tr.pending[g] > 0
 
 
-def test_group_flip_of_a_crossing_stretch(small):
+def test_group_flip_of_a_crossing_stretch(brute, small):
     """Pairs between two robots are flipped together; a lone flip of one may be refused."""
     adg, orders, _ = small
     tr = orders.with_states(False, (3, 0), 10**6).tracker()  # nothing settles early
@@ -83,10 +73,10 @@ def test_group_flip_of_a_crossing_stretch(small):
         trial = tr.edge_flags()
         trial[orders.pair_edge[group, 0]] = False
         trial[orders.pair_edge[group, 1]] = True
-        assert legal == nx.is_directed_acyclic_graph(_graph(adg, orders, trial))
+        assert legal == nx.is_directed_acyclic_graph(brute.dependency_graph(adg, orders, trial))
         assert tr.flip_group(group) == legal
         flipped += legal
-        assert nx.is_directed_acyclic_graph(_graph(adg, orders, tr.edge_flags()))
+        assert nx.is_directed_acyclic_graph(brute.dependency_graph(adg, orders, tr.edge_flags()))
     assert flipped > 0
     assert not tr.flip_group(np.array([], dtype=np.int64))
     assert (tr.pair_state[pool] <= PairState.REVERSED).all()
@@ -106,7 +96,7 @@ def test_group_flip_refuses_mixed_robots(small):
     max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 @given(seed=st.integers(0, 10**6))
-def test_search_is_acyclic_and_never_worse_than_the_greedy(small, seed):
+def test_search_is_acyclic_and_never_worse_than_the_greedy(brute, small, seed):
     adg, orders, duration = small
     tr, delay = _midway(adg, orders, seed)
     fc = Forecast(0.0, delay, duration)
@@ -115,7 +105,7 @@ def test_search_is_acyclic_and_never_worse_than_the_greedy(small, seed):
     assert best.objective <= greedy.objective + 1e-9 <= best.baseline + 1e-9
     for group in best.groups:
         assert tr.flip_group(group)
-    assert _acyclic(adg, orders, tr)
+    assert _acyclic(brute, adg, orders, tr)
     value = tr.predict(0.0, delay, duration, edge_on=tr.prediction_flags())
     assert value == pytest.approx(best.objective)
 

@@ -82,15 +82,34 @@ def test_same_seed_same_execution(plans, instance, name):
     assert ex.finish_times.tobytes() == a.finish_times.tobytes()
 
 
-def test_stpg_flips_under_delays_and_equals_adg_without(plans, instance):
+def test_stpg_reoptimises_under_delays_and_never_without(plans, instance):
     plan = plans["standard"]
     plain = execute(plan, instance, seed=0)
-    same = execute(plan, instance, seed=0, executor="stpg")
-    assert same.finish_times.tobytes() == plain.finish_times.tobytes()  # nothing observed
-    ex = make_executor(plan, instance, uncertainty=RandomDelay(0.1, 5.0), seed=2, executor="stpg")
+    ex = make_executor(plan, instance, seed=0, executor="stpg")
     while not ex.step():
         pass
-    assert ex.status == "completed" and ex.num_rounds > 0
+    assert ex.num_rounds == 0 and np.mean(ex.finish_times) <= plain.aet + 1e-9
+    for search in ("search", "greedy"):
+        unc = RandomDelay(0.1, 5.0)
+        opts = {"search": search, "period": 2.0}
+        ex = make_executor(
+            plan, instance, uncertainty=unc, seed=2, executor="stpg", executor_options=opts
+        )
+        while not ex.step():
+            pass
+        assert ex.status == "completed" and ex.num_rounds > 0
+        if search == "greedy":
+            assert ex.num_nodes == 0  # the greedy pass runs no search
+
+
+def test_stpg_options_are_checked(plans, instance):
+    for bad, match in (({"search": "nope"}, "search must be one of"), ({"hold": -1}, "hold")):
+        with pytest.raises(ConfigError, match=match):
+            make_executor(plans["standard"], instance, executor="stpg", executor_options=bad)
+    ex = make_executor(
+        plans["standard"], instance, executor="stpg", executor_options={"hold": None}
+    )
+    assert ex.tracker.orders.lookahead[2] == -1
 
 
 def test_btpg_claims_and_exposes_pair_states(plans, instance):
