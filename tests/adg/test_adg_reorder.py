@@ -141,3 +141,41 @@ def _brute_values(tr, fc, groups):
         if all(trial.flip_group(g) for g in chosen):
             flags = trial.prediction_flags()
             yield trial.predict(fc.now, fc.start_delay, fc.duration, edge_on=flags)
+
+
+@settings(
+    max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(seed=st.integers(0, 10**6))
+def test_incremental_prediction_equals_a_full_one(small, seed):
+    """Adding pair directions to a relaxed prediction: the pushed delays equal a rebuild."""
+    adg, orders, duration = small
+    tr, delay = _midway(adg, orders, seed)
+    rng = np.random.default_rng(seed)
+    pairs = np.flatnonzero(tr.switchable())
+    if len(pairs) == 0:
+        return
+    flags = tr.prediction_flags()
+    flags[orders.pair_edge[pairs].ravel()] = False  # all relaxed
+    base = np.empty(len(duration))
+    value = tr.predict(1.0, delay, duration, edge_on=flags, finish=base)
+    side = rng.integers(0, 2, len(pairs))
+    keep = rng.random(len(pairs)) < 0.7
+    edges = orders.pair_edge[pairs[keep], side[keep]]
+    finish = base.copy()
+    delta = tr.raise_prediction(base, finish, duration, edges, flags, 10**5)
+    full = flags.copy()
+    full[edges] = True
+    expect = np.empty(len(duration))
+    total = tr.predict(1.0, delay, duration, edge_on=full, finish=expect)
+    if not np.isfinite(total):
+        assert not np.isfinite(delta)
+        return
+    assert value + delta == pytest.approx(total)
+    window = np.concatenate(
+        [np.arange(a, b) for a, b in zip(adg.offsets[:-1] + tr.next_action, tr.window_end())]
+    )
+    window = window[~tr.delivered[window]]
+    np.testing.assert_allclose(finish[window], expect[window])
+    finish[tr.last_touched] = base[tr.last_touched]
+    assert finish.tobytes() == base.tobytes()
