@@ -173,16 +173,15 @@ def candidate_groups(tr: PassingTracker, gains: np.ndarray, limit: int) -> list[
     waiting = np.flatnonzero(np.isfinite(gains))
     if len(waiting) == 0 or limit == 0:
         return []
-    pool = np.flatnonzero(tr.switchable(in_window=False))
-    key = _group_key(tr, pool)
     wkey = _group_key(tr, waiting)
+    n = len(tr.orders.offsets) - 1
     best = {}
     for k, g in zip(wkey.tolist(), gains[waiting].tolist()):
         best[k] = max(best.get(k, -np.inf), g)
     ranked = sorted(best, key=lambda k: (-best[k], k))[:limit]
     out, flags_now = [], tr.edge_flags()
     for k in ranked:
-        group = pool[key == k]
+        group = tr.group_of(*divmod(k, n))
         if not tr.group_closes_cycle(group, flags_now, budget=CHECK_BUDGET):
             out.append(group)
             if len(out) == limit:

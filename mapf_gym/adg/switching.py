@@ -248,6 +248,24 @@ class PassingTracker(ADGTracker):
         limit = self.window_end()[self._robot_of[o.pair_depart]]
         return fixed & ~settled & (o.pair_depart < limit).all(axis=1)
 
+    def group_of(self, first: int, second: int) -> np.ndarray:
+        """Fixed, unsettled pairs where robot ``first`` passes before ``second`` (ascending ids)."""
+        if not hasattr(self, "_by_robots"):  # static: pair ids sorted by their two robots
+            o = self.orders
+            r = o.robot[o.pair_arrive]
+            ukey = np.minimum(r[:, 0], r[:, 1]) * self._n + np.maximum(r[:, 0], r[:, 1])
+            order = np.argsort(ukey, kind="stable")
+            self._by_robots = (ukey[order], order)
+        keys, order = self._by_robots
+        k = min(first, second) * self._n + max(first, second)
+        ids = order[np.searchsorted(keys, k) : np.searchsorted(keys, k, side="right")]
+        o = self.orders
+        state = self._pair_state[ids].astype(np.int64)
+        ids, state = ids[state != PairState.OPEN], state[state != PairState.OPEN]
+        a_first = o.pair_arrive[ids, state]
+        settled = (a_first < self._front[self._robot_of[a_first]]) | self._delivered[a_first]
+        return ids[~settled & (self._robot_of[a_first] == first)]
+
     def prediction_flags(self) -> np.ndarray:
         """A copy of the dependency flags with both directions of every open pair off.
 
