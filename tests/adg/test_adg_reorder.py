@@ -40,7 +40,7 @@ def _midway(adg, orders, seed, hold=3, rounds=None):
 
 def _acyclic(brute, adg, orders, tr):
     flags = tr.prediction_flags()  # open pairs aside: any orientation of theirs is acyclic
-    return nx.is_directed_acyclic_graph(brute.dependency_graph(adg, orders, flags))
+    return nx.is_directed_acyclic_graph(brute.graph(adg, orders, flags))
 
 
 def test_held_release_waits_until_the_robot_is_near(small):
@@ -73,10 +73,10 @@ def test_group_flip_of_a_crossing_stretch(brute, small):
         trial = tr.edge_flags()
         trial[orders.pair_edge[group, 0]] = False
         trial[orders.pair_edge[group, 1]] = True
-        assert legal == nx.is_directed_acyclic_graph(brute.dependency_graph(adg, orders, trial))
+        assert legal == nx.is_directed_acyclic_graph(brute.graph(adg, orders, trial))
         assert tr.flip_group(group) == legal
         flipped += legal
-        assert nx.is_directed_acyclic_graph(brute.dependency_graph(adg, orders, tr.edge_flags()))
+        assert nx.is_directed_acyclic_graph(brute.graph(adg, orders, tr.edge_flags()))
     assert flipped > 0
     assert not tr.flip_group(np.array([], dtype=np.int64))
     assert (tr.pair_state[pool] <= PairState.REVERSED).all()
