@@ -69,6 +69,10 @@ class PassingTracker(ADGTracker):
         self._flip_changed = np.zeros(n, dtype=bool)
         self.horizon = HORIZON
         super().__init__(orders)
+        self._touched = np.empty(0, dtype=np.int64)
+        self.last_touched = self._touched
+        a = self._total  # scratch of :meth:`predict`, zero between calls
+        self._predict_scratch = (np.zeros(a, dtype=bool), np.zeros(a, dtype=np.int64), np.zeros(a))
 
     def reset(self) -> None:
         """Forget every completion, claim and flip."""
@@ -110,13 +114,11 @@ class PassingTracker(ADGTracker):
 
     def can_flip(self, pair: int) -> bool:
         """Whether flipping ``pair`` now is legal: fixed, unsettled and cycle-free."""
-        if not 0 <= pair < len(self._pair_state):
-            raise ExecutionError(f"pair {pair} does not exist (there are {len(self._pair_state)})")
-        if self._pair_state[pair] == PairState.OPEN or self.settled(pair):
-            return False
-        return not self.closes_cycle(pair, self._edge_on)
+        return self._flippable(pair) and not self.closes_cycle(pair, self._edge_on)
 
-    def closes_cycle(self, pair: int, edge_on: np.ndarray, max_back: float = -np.inf) -> bool:
+    def closes_cycle(
+        self, pair: int, edge_on: np.ndarray, max_back: float = -np.inf, budget: int = FLIP_BUDGET
+    ) -> bool:
         """Whether flipping fixed ``pair`` under the flags ``edge_on`` would close a cycle.
 
         Args:
@@ -124,6 +126,7 @@ class PassingTracker(ADGTracker):
             edge_on: dependency flags (the tracker's, or a caller's trial copy).
             max_back: latest planned source time of the dependencies going back in planned
                 time that ``edge_on`` has on beyond the tracker's own (trial flips).
+            budget: most actions the search scans; beyond it a cycle is assumed.
         """
         o = self.orders
         first = int(self._pair_state[pair])
@@ -135,7 +138,7 @@ class PassingTracker(ADGTracker):
                 d_second,
                 o.pair_edge[pair, first],
                 bound,
-                FLIP_BUDGET,
+                int(budget),
                 self._robot_of,
                 self._ends,
                 o.planned_time,
@@ -165,6 +168,112 @@ class PassingTracker(ADGTracker):
             if self._pair_state[pair] != PairState.FORWARD:
                 self._max_back = max(self._max_back, t)
         return done
+
+    def group_closes_cycle(
+        self,
+        pairs: np.ndarray,
+        edge_on: np.ndarray,
+        max_back: float = -np.inf,
+        budget: int = FLIP_BUDGET,
+    ) -> bool:
+        """Whether flipping the fixed ``pairs`` together under ``edge_on`` would close a cycle.
+
+        A cycle after the flips uses at least one new dependency ``d_second -> a_first``, so
+        it suffices that no first robot's arrival reaches its second's departure with all
+        of them flipped (one incremental search per pair).
+
+        Args:
+            pairs: int ``[k]`` pairs, each in its current fixed state.
+            edge_on: dependency flags before the flips (not modified).
+            max_back: as for :meth:`closes_cycle`.
+            budget: as for :meth:`closes_cycle` (per pair).
+        """
+        o = self.orders
+        first = self._pair_state[pairs].astype(np.int64)
+        trial = edge_on.copy()
+        trial[o.pair_edge[pairs, first]] = False
+        trial[o.pair_edge[pairs, 1 - first]] = True
+        back = first == PairState.FORWARD
+        if back.any():
+            max_back = max(max_back, float(o.planned_time[o.pair_depart[pairs[back], 1]].max()))
+        return any(self.closes_cycle(int(p), trial, max_back, budget) for p in pairs)
+
+    def flip_group(self, pairs: np.ndarray) -> bool:
+        """Reverse the order of all ``pairs`` at once if that is legal; returns whether it did.
+
+        Legal when every pair is fixed and unsettled and all of them share their first and
+        their second robot (so the flips only ever lower the second robot's waits while
+        they are applied), and together they close no cycle (:meth:`group_closes_cycle`).
+        Pairs between two robots that cross a stretch of locations often flip only together.
+        """
+        pairs = np.unique(np.asarray(pairs, dtype=np.int64))
+        if len(pairs) == 0 or not all(self._flippable(int(p)) for p in pairs):
+            return False
+        o = self.orders
+        first = self._pair_state[pairs].astype(np.int64)
+        sides = o.robot[o.pair_arrive[pairs, first]], o.robot[o.pair_arrive[pairs, 1 - first]]
+        if len(np.unique(sides[0])) > 1 or len(np.unique(sides[1])) > 1:
+            return False
+        if self.group_closes_cycle(pairs, self._edge_on):
+            return False
+        from mapf_gym.adg.tracker_kernels import flip_kernel
+
+        changed = np.zeros(self._n, dtype=bool)
+        for p in pairs.tolist():
+            flip_kernel(p, self._kernel_state, changed)
+        self._flip_changed |= changed
+        self._refresh_bound()
+        return True
+
+    def _flippable(self, pair: int) -> bool:
+        if not 0 <= pair < len(self._pair_state):
+            raise ExecutionError(f"pair {pair} does not exist (there are {len(self._pair_state)})")
+        return self._pair_state[pair] != PairState.OPEN and not self.settled(pair)
+
+    def switchable(self, in_window: bool = True) -> np.ndarray:
+        """Pairs fixed and unsettled (and inside both robots' prediction windows), bool ``[P]``.
+
+        Args:
+            in_window: only those inside the window of both robots.
+        """
+        o = self.orders
+        state = self._pair_state.astype(np.int64)
+        fixed = state != PairState.OPEN
+        side = np.where(fixed, state, 0)
+        ids = np.arange(len(state))
+        a_first = o.pair_arrive[ids, side]
+        settled = (a_first < self._front[self._robot_of[a_first]]) | self._delivered[a_first]
+        if not in_window:
+            return fixed & ~settled
+        limit = self.window_end()[self._robot_of[o.pair_depart]]
+        return fixed & ~settled & (o.pair_depart < limit).all(axis=1)
+
+    def group_of(self, first: int, second: int) -> np.ndarray:
+        """Fixed, unsettled pairs where robot ``first`` passes before ``second`` (ascending ids)."""
+        if not hasattr(self, "_by_robots"):  # static: pair ids sorted by their two robots
+            o = self.orders
+            r = o.robot[o.pair_arrive]
+            ukey = np.minimum(r[:, 0], r[:, 1]) * self._n + np.maximum(r[:, 0], r[:, 1])
+            order = np.argsort(ukey, kind="stable")
+            self._by_robots = (ukey[order], order)
+        keys, order = self._by_robots
+        k = min(first, second) * self._n + max(first, second)
+        ids = order[np.searchsorted(keys, k) : np.searchsorted(keys, k, side="right")]
+        o = self.orders
+        state = self._pair_state[ids].astype(np.int64)
+        ids, state = ids[state != PairState.OPEN], state[state != PairState.OPEN]
+        a_first = o.pair_arrive[ids, state]
+        settled = (a_first < self._front[self._robot_of[a_first]]) | self._delivered[a_first]
+        return ids[~settled & (self._robot_of[a_first] == first)]
+
+    def prediction_flags(self) -> np.ndarray:
+        """A copy of the dependency flags with both directions of every open pair off.
+
+        Open pairs are decided at run time; predictions relax them (a lower bound).
+        """
+        flags = self._edge_on.copy()
+        flags[self.orders.pair_edge[self._pair_state == PairState.OPEN].ravel()] = False
+        return flags
 
     def take_changed(self) -> np.ndarray:
         """Robots (int ``[k]``) whose releases grew through flips since the last call."""
@@ -198,8 +307,9 @@ class PassingTracker(ADGTracker):
         out = np.empty(self._total) if finish is None else finish
         on = self._edge_on if edge_on is None else edge_on
         args = (self._delivered, self._robot_of, self._next, self.window_end())
+        scratch = self._predict_scratch
         total = _kernels().predict_finish(
-            float(now), start_delay, duration, *args, self._out_ptr, self._succ, on, out
+            float(now), start_delay, duration, *args, self._out_ptr, self._succ, on, out, *scratch
         )
         return float(total)
 
@@ -208,7 +318,12 @@ class PassingTracker(ADGTracker):
         return np.minimum(self._next + self.horizon, self._ends)
 
     def flip_gains(
-        self, now: float, start_delay: np.ndarray, duration: np.ndarray, finish: np.ndarray
+        self,
+        now: float,
+        start_delay: np.ndarray,
+        duration: np.ndarray,
+        finish: np.ndarray,
+        edge_on: np.ndarray | None = None,
     ) -> np.ndarray:
         """Local predicted gain (s) of flipping each pair; ``-inf`` where none.
 
@@ -219,9 +334,11 @@ class PassingTracker(ADGTracker):
             start_delay: as for :meth:`predict`.
             duration: as for :meth:`predict`.
             finish: the predicted finish times :meth:`predict` wrote.
+            edge_on: the flags the prediction used (default: the tracker's).
         """
         o = self.orders
-        graph = (o.pair_arrive, o.pair_depart, o.pair_edge, self._edge_on, o.edge_src)
+        on = self._edge_on if edge_on is None else edge_on
+        graph = (o.pair_arrive, o.pair_depart, o.pair_edge, on, o.edge_src)
         state = (o.in_ptr, o.in_pos, self._delivered, self._front, self._robot_of)
         return _kernels().pair_gains(
             float(now),
@@ -232,4 +349,48 @@ class PassingTracker(ADGTracker):
             *graph,
             *state,
             self.window_end(),
+            self.window_pairs(),
         )
+
+    def window_pairs(self) -> np.ndarray:
+        """Pairs with an arrival inside the prediction window, int ``[k]`` ascending."""
+        limit = self.window_end()
+        gate = self._gate
+        return _kernels().window_pairs(gate, self._next, limit, len(self._pair_state))
+
+    def raise_prediction(
+        self,
+        base: np.ndarray,
+        finish: np.ndarray,
+        duration: np.ndarray,
+        edges: np.ndarray,
+        edge_on: np.ndarray,
+        cap: int,
+    ) -> float:
+        """Change (s) of the predicted sum when the dependency entries ``edges`` are added.
+
+        See :func:`~mapf_gym.adg.passing_kernels.raise_finish`: ``base`` are the finish
+        times :meth:`predict` computed under ``edge_on`` (without ``edges``); ``finish``
+        (equal to ``base`` on entry) receives the new times and must be restored from
+        ``base`` at :attr:`last_touched` before the next call.
+
+        Args:
+            base: float ``[A]``, s.
+            finish: float ``[A]``, s.
+            duration: float ``[A]``: each action's expected duration, s.
+            edges: int ``[k]`` successor entries to add.
+            edge_on: the flags of the base prediction.
+            cap: most updates before a cycle is assumed (the change is then ``inf``).
+        """
+        o = self.orders
+        touched = self._touched
+        if len(touched) < cap:
+            touched = self._touched = np.empty(cap, dtype=np.int64)
+        src = np.ascontiguousarray(o.edge_src[edges])
+        dst = np.ascontiguousarray(o.type2_dst[edges])
+        delta, count = _kernels().raise_finish(
+            base, finish, touched, duration, self._delivered, self._robot_of, self._next,
+            self.window_end(), self._out_ptr, self._succ, edge_on, src, dst, int(cap),
+        )  # fmt: skip
+        self.last_touched = touched[:count]
+        return float(delta)
