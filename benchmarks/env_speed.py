@@ -13,23 +13,28 @@ processes sharing the caches), and the time per step is the sum of those over th
 Each run starts after a full garbage collection, so the setup's garbage is not collected
 inside the timed steps (the collections the steps themselves cause are timed).
 
+``--envs joint`` (or ``parallel joint``) measures the Gymnasium joint env
+(:class:`~mapf_gym.envs.MAPFExecEnv`) the same way: the same episodes with one action array
+in and one observation array out, so it shows what the PettingZoo per-agent dicts cost.
+
 Targets (issue 9): >= 250k agent-steps/s at 100 robots on one core; env per-step time
 within 2x the bare executor's at 100 and 1000 robots.
 
-    python benchmarks/env_speed.py --robots 10 100 1000 --steps 300
+    python benchmarks/env_speed.py --robots 10 100 1000 --steps 300 --envs parallel joint
 """
 
 from __future__ import annotations
 
 import argparse
 import gc
+import itertools
 import time
 import warnings
 from pathlib import Path
 
 import numpy as np
 
-from mapf_gym.envs import MAPFExecParallelEnv, RandomPolicy
+from mapf_gym.envs import MAPFExecEnv, MAPFExecParallelEnv, RandomPolicy
 from mapf_gym.execution import make_executor
 
 SHARED = Path(__file__).resolve().parents[2] / "shared"
@@ -37,15 +42,29 @@ PLAN = "warehouse-10-20-10-2-1-random-1-{n}.paths.txt"
 CHUNK = 10  # steps timed together (a CPU-clock read costs ~5 us here)
 
 
-def make_env(n: int, mode: str) -> tuple[MAPFExecParallelEnv, dict]:
-    """The env and its reset options for ``n`` robots (a smart plan when there is one)."""
+ENVS = {"parallel": MAPFExecParallelEnv, "joint": MAPFExecEnv}
+
+
+def make_env(n: int, mode: str, kind: str = "parallel") -> tuple:
+    """The env (``kind``: a key of :data:`ENVS`) and its reset options for ``n`` robots.
+
+    A smart plan is used when there is one.
+    """
     plan = SHARED / "smart-plans" / PLAN.format(n=n)
     if plan.exists() and n > 10:
         kw = {"scen": "random-1", "data_dir": str(SHARED / "movingai")}
-        return MAPFExecParallelEnv(map="warehouse", num_robots=n, action_mode=mode, **kw), {
-            "plan": str(plan)
-        }
-    return MAPFExecParallelEnv(map="warehouse", num_robots=n, action_mode=mode), {}
+        env = ENVS[kind](map="warehouse", num_robots=n, action_mode=mode, **kw)
+        return env, {"plan": str(plan)}
+    return ENVS[kind](map="warehouse", num_robots=n, action_mode=mode), {}
+
+
+def _actions(env, obs, steps: int) -> list:
+    """``steps`` seeded random actions: dicts for the parallel env, arrays for the joint one."""
+    if isinstance(env, MAPFExecEnv):
+        env.action_space.seed(0)
+        return [env.action_space.sample() for _ in range(steps)]
+    policy = RandomPolicy(env, seed=0)
+    return [policy(obs) for _ in range(steps)]
 
 
 def _time_env(env, options: dict, actions: list[dict], clock) -> list[float]:
@@ -53,9 +72,10 @@ def _time_env(env, options: dict, actions: list[dict], clock) -> list[float]:
     env.reset(seed=0, options=options)
     gc.collect()  # setup garbage: a full collection here takes ~0.1 s
     marks = [clock()]
+    joint = isinstance(env, MAPFExecEnv)
     for i, act in enumerate(actions, 1):
-        env.step(act)
-        if not env.agents:
+        _, _, term, trunc, *_ = env.step(act) if joint else (*env.step(act), None)
+        if (term or trunc) if joint else not env.agents:
             break
         if i % CHUNK == 0:
             marks.append(clock())
@@ -65,10 +85,16 @@ def _time_env(env, options: dict, actions: list[dict], clock) -> list[float]:
 
 def _exec_inputs(env, actions: list[dict], mode: str) -> list:
     """The bare executor's inputs equal to the env's ``actions``."""
-    agents, r = env.possible_agents, env.core.robot
-    if mode == "hold":
-        return [np.array([a[k] for k in agents], dtype=bool) for a in actions]
-    arr = [np.stack([a[k] for k in agents]).astype(np.float64) for a in actions]
+    r = env.unwrapped.core.robot
+    if isinstance(env, MAPFExecEnv):
+        if mode == "hold":
+            return [np.asarray(a, dtype=bool) for a in actions]
+        arr = [np.asarray(a, dtype=np.float64) for a in actions]
+    else:
+        agents = env.possible_agents
+        if mode == "hold":
+            return [np.array([a[k] for k in agents], dtype=bool) for a in actions]
+        arr = [np.stack([a[k] for k in agents]).astype(np.float64) for a in actions]
     return [(np.clip(x[:, 0], 0, 1) * r.max_speed, x[:, 1] * r.max_angular_speed) for x in arr]
 
 
@@ -86,25 +112,25 @@ def _time_exec(core, inputs: list, mode: str, clock) -> list[float]:
     return np.diff(marks).tolist()
 
 
-def bench(n: int, mode: str, steps: int, clock, rounds: int = 5) -> dict:
+def bench(n: int, mode: str, steps: int, clock, rounds: int = 5, kind: str = "parallel") -> dict:
     """Milliseconds per step of the env and of the bare executor on the same inputs.
 
     Alternates ``rounds`` env and executor runs of the same episode; each chunk of
     ``CHUNK`` steps counts with its fastest time over the rounds.
     """
-    env, options = make_env(n, mode)
+    env, options = make_env(n, mode, kind)
     obs, _ = env.reset(seed=0, options=options)
-    policy = RandomPolicy(env, seed=0)
-    actions = [policy(obs) for _ in range(steps)]
+    actions = _actions(env, obs, steps)
     env_s, exec_s = [], []
     done = steps
     for _ in range(rounds):
         env_s.append(_time_env(env, options, actions, clock))
-        done = env.core.executor.steps  # the episode may end before ``steps``
-        exec_s.append(_time_exec(env.core, _exec_inputs(env, actions[:done], mode), mode, clock))
+        core = env.unwrapped.core
+        done = core.executor.steps  # the episode may end before ``steps``
+        exec_s.append(_time_exec(core, _exec_inputs(env, actions[:done], mode), mode, clock))
     env_ms = np.min(env_s, axis=0).sum() / done * 1e3  # same episode each round: same chunks
     exec_ms = np.min(exec_s, axis=0).sum() / done * 1e3
-    return {"robots": n, "mode": mode, "env_ms": env_ms, "exec_ms": exec_ms}
+    return {"env": kind, "robots": n, "mode": mode, "env_ms": env_ms, "exec_ms": exec_ms}
 
 
 def main(argv: list[str] | None = None) -> list[dict]:
@@ -114,23 +140,23 @@ def main(argv: list[str] | None = None) -> list[dict]:
     parser.add_argument("--steps", type=int, default=300, help="env steps per measurement")
     parser.add_argument("--clock", choices=["wall", "cpu"], default="cpu")
     parser.add_argument("--rounds", type=int, default=5, help="runs each; per chunk the fastest")
+    parser.add_argument("--envs", nargs="+", choices=sorted(ENVS), default=["parallel"])
     args = parser.parse_args(argv)
     clock = time.process_time if args.clock == "cpu" else time.perf_counter
     rows = []
-    head = ("robots", "mode", "env ms", "exec ms", "ratio", "agent-steps/s")
-    print("{:>6} {:<9} {:>8} {:>8} {:>6} {:>14}".format(*head))
+    head = ("env", "robots", "mode", "env ms", "exec ms", "ratio", "agent-steps/s")
+    print("{:<8} {:>6} {:<9} {:>8} {:>8} {:>6} {:>14}".format(*head))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        for n in args.robots:
-            for mode in ("hold", "velocity"):
-                row = bench(n, mode, args.steps, clock, args.rounds)
-                row["ratio"] = row["env_ms"] / row["exec_ms"]
-                row["agent_steps_per_s"] = n / (row["env_ms"] / 1e3)
-                rows.append(row)
-                print(
-                    f"{n:>6} {mode:<9} {row['env_ms']:>8.3f} {row['exec_ms']:>8.3f} "
-                    f"{row['ratio']:>6.2f} {row['agent_steps_per_s']:>14,.0f}"
-                )
+        for kind, n, mode in itertools.product(args.envs, args.robots, ("hold", "velocity")):
+            row = bench(n, mode, args.steps, clock, args.rounds, kind)
+            row["ratio"] = row["env_ms"] / row["exec_ms"]
+            row["agent_steps_per_s"] = n / (row["env_ms"] / 1e3)
+            rows.append(row)
+            print(
+                f"{kind:<8} {n:>6} {mode:<9} {row['env_ms']:>8.3f} {row['exec_ms']:>8.3f} "
+                f"{row['ratio']:>6.2f} {row['agent_steps_per_s']:>14,.0f}"
+            )
     return rows
 
 
