@@ -51,11 +51,11 @@ def make_env(n: int, mode: str, kind: str = "parallel") -> tuple:
     A smart plan is used when there is one.
     """
     plan = SHARED / "smart-plans" / PLAN.format(n=n)
+    kw, options = {}, {}
     if plan.exists() and n > 10:
         kw = {"scen": "random-1", "data_dir": str(SHARED / "movingai")}
-        env = ENVS[kind](map="warehouse", num_robots=n, action_mode=mode, **kw)
-        return env, {"plan": str(plan)}
-    return ENVS[kind](map="warehouse", num_robots=n, action_mode=mode), {}
+        options = {"plan": str(plan)}
+    return ENVS[kind](map="warehouse", num_robots=n, action_mode=mode, **kw), options
 
 
 def _actions(env, obs, steps: int) -> list:
@@ -74,8 +74,8 @@ def _time_env(env, options: dict, actions: list[dict], clock) -> list[float]:
     marks = [clock()]
     joint = isinstance(env, MAPFExecEnv)
     for i, act in enumerate(actions, 1):
-        _, _, term, trunc, *_ = env.step(act) if joint else (*env.step(act), None)
-        if (term or trunc) if joint else not env.agents:
+        out = env.step(act)  # joint: (obs, reward, terminated, truncated, info)
+        if (out[2] or out[3]) if joint else not env.agents:
             break
         if i % CHUNK == 0:
             marks.append(clock())
