@@ -150,8 +150,9 @@ def greedy_orders(
     """
     root = _root(tr, fc) if root is None else root
     base, gains = root.value, root.gains
-    order = np.argsort(-gains, kind="stable")[:max_flips]
-    picked = [np.array([p]) for p in order[gains[order] > min_gain].tolist()]
+    worth = np.flatnonzero(gains > min_gain)
+    order = worth[np.argsort(-gains[worth], kind="stable")[:max_flips]]  # ties: lower id first
+    picked = [np.array([p]) for p in order.tolist()]
     tried = _acyclic_prefix(tr, picked)
     for groups in (tried, tried[:1]):  # all of them, else the best one alone
         if groups:
@@ -173,12 +174,11 @@ def candidate_groups(tr: PassingTracker, gains: np.ndarray, limit: int) -> list[
     waiting = np.flatnonzero(np.isfinite(gains))
     if len(waiting) == 0 or limit == 0:
         return []
-    wkey = _group_key(tr, waiting)
+    keys, inverse = np.unique(_group_key(tr, waiting), return_inverse=True)
+    best = np.full(len(keys), -np.inf)
+    np.maximum.at(best, inverse, gains[waiting])
+    ranked = keys[np.lexsort((keys, -best))][:limit].tolist()  # best gain first, lower key
     n = len(tr.orders.offsets) - 1
-    best = {}
-    for k, g in zip(wkey.tolist(), gains[waiting].tolist()):
-        best[k] = max(best.get(k, -np.inf), g)
-    ranked = sorted(best, key=lambda k: (-best[k], k))[:limit]
     out, flags_now = [], tr.edge_flags()
     for k in ranked:
         group = tr.group_of(*divmod(k, n))

@@ -26,6 +26,13 @@ def _kernels():
     return passing_kernels
 
 
+def _reorder_kernels():
+    """The re-optimisation's compiled kernels, imported on first use."""
+    from mapf_gym.adg import reorder_kernels
+
+    return reorder_kernels
+
+
 class PassingGraph(Protocol):
     """What a :class:`PassingTracker` reads (:class:`~mapf_gym.adg.passing.PassingOrders`)."""
 
@@ -71,8 +78,10 @@ class PassingTracker(ADGTracker):
         super().__init__(orders)
         self._touched = np.empty(0, dtype=np.int64)
         self.last_touched = self._touched
-        a = self._total  # scratch of :meth:`predict`, zero between calls
-        self._predict_scratch = (np.zeros(a, dtype=bool), np.zeros(a, dtype=np.int64), np.zeros(a))
+        a = self._total  # scratch of :meth:`predict`: zero between calls, then any contents
+        zeros = (np.zeros(a, dtype=bool), np.zeros(a, dtype=np.int32), np.zeros(a))
+        per_robot = (np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n + a, dtype=np.int64))
+        self._predict_scratch = (*zeros, *per_robot)
 
     def reset(self) -> None:
         """Forget every completion, claim and flip."""
@@ -184,19 +193,19 @@ class PassingTracker(ADGTracker):
 
         Args:
             pairs: int ``[k]`` pairs, each in its current fixed state.
-            edge_on: dependency flags before the flips (not modified).
+            edge_on: dependency flags before the flips (flipped during the check, then restored).
             max_back: as for :meth:`closes_cycle`.
             budget: as for :meth:`closes_cycle` (per pair).
         """
         o = self.orders
-        first = self._pair_state[pairs].astype(np.int64)
-        trial = edge_on.copy()
-        trial[o.pair_edge[pairs, first]] = False
-        trial[o.pair_edge[pairs, 1 - first]] = True
-        back = first == PairState.FORWARD
-        if back.any():
-            max_back = max(max_back, float(o.planned_time[o.pair_depart[pairs[back], 1]].max()))
-        return any(self.closes_cycle(int(p), trial, max_back, budget) for p in pairs)
+        pairs = np.ascontiguousarray(pairs, dtype=np.int64)
+        bound = max(float(max_back), self._max_back)
+        found = _reorder_kernels().group_reaches(
+            pairs, self._pair_state, edge_on, bound, int(budget), o.pair_arrive, o.pair_depart,
+            o.pair_edge, o.planned_time, self._robot_of, self._ends, self._out_ptr, self._succ,
+            self._label, self._scanned, self._stack,
+        )  # fmt: skip
+        return bool(found)
 
     def flip_group(self, pairs: np.ndarray) -> bool:
         """Reverse the order of all ``pairs`` at once if that is legal; returns whether it did.
@@ -308,7 +317,7 @@ class PassingTracker(ADGTracker):
         on = self._edge_on if edge_on is None else edge_on
         args = (self._delivered, self._robot_of, self._next, self.window_end())
         scratch = self._predict_scratch
-        total = _kernels().predict_finish(
+        total = _reorder_kernels().predict_finish(
             float(now), start_delay, duration, *args, self._out_ptr, self._succ, on, out, *scratch
         )
         return float(total)
@@ -327,7 +336,8 @@ class PassingTracker(ADGTracker):
     ) -> np.ndarray:
         """Local predicted gain (s) of flipping each pair; ``-inf`` where none.
 
-        See :func:`~mapf_gym.adg.passing_kernels.pair_gains`.
+        See :func:`~mapf_gym.adg.reorder_kernels.pair_gains`: the pairs with an arrival
+        inside the prediction window (:func:`~mapf_gym.adg.reorder_kernels.window_pairs`).
 
         Args:
             now: current time, s.
@@ -340,7 +350,9 @@ class PassingTracker(ADGTracker):
         on = self._edge_on if edge_on is None else edge_on
         graph = (o.pair_arrive, o.pair_depart, o.pair_edge, on, o.edge_src)
         state = (o.in_ptr, o.in_pos, self._delivered, self._front, self._robot_of)
-        return _kernels().pair_gains(
+        limit = self.window_end()
+        pairs = _reorder_kernels().window_pairs(self._gate, self._next, limit, len(o.pair_edge))
+        return _reorder_kernels().pair_gains(
             float(now),
             start_delay,
             duration,
@@ -348,15 +360,9 @@ class PassingTracker(ADGTracker):
             self._pair_state,
             *graph,
             *state,
-            self.window_end(),
-            self.window_pairs(),
+            limit,
+            pairs,
         )
-
-    def window_pairs(self) -> np.ndarray:
-        """Pairs with an arrival inside the prediction window, int ``[k]`` ascending."""
-        limit = self.window_end()
-        gate = self._gate
-        return _kernels().window_pairs(gate, self._next, limit, len(self._pair_state))
 
     def raise_prediction(
         self,
@@ -369,7 +375,7 @@ class PassingTracker(ADGTracker):
     ) -> float:
         """Change (s) of the predicted sum when the dependency entries ``edges`` are added.
 
-        See :func:`~mapf_gym.adg.passing_kernels.raise_finish`: ``base`` are the finish
+        See :func:`~mapf_gym.adg.reorder_kernels.raise_finish`: ``base`` are the finish
         times :meth:`predict` computed under ``edge_on`` (without ``edges``); ``finish``
         (equal to ``base`` on entry) receives the new times and must be restored from
         ``base`` at :attr:`last_touched` before the next call.
@@ -388,7 +394,7 @@ class PassingTracker(ADGTracker):
             touched = self._touched = np.empty(cap, dtype=np.int64)
         src = np.ascontiguousarray(o.edge_src[edges])
         dst = np.ascontiguousarray(o.type2_dst[edges])
-        delta, count = _kernels().raise_finish(
+        delta, count = _reorder_kernels().raise_finish(
             base, finish, touched, duration, self._delivered, self._robot_of, self._next,
             self.window_end(), self._out_ptr, self._succ, edge_on, src, dst, int(cap),
         )  # fmt: skip

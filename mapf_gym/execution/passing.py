@@ -194,15 +194,18 @@ class STPGExecutor(BTPGExecutor):
         return orders.with_states(self.open_bidirectional, self.lookahead, self.hold).tracker()
 
     def warm_up(self) -> None:
-        """Compile the step's kernels and the re-optimisation's (prediction, gains, check)."""
+        """Compile the step's kernels and the re-optimisation's (prediction, gains, checks)."""
         super().warm_up()
         tr = self.tracker
         delay = np.zeros(self.num_robots)
         finish = np.empty(len(self._duration))
         tr.predict(0.0, delay, self._duration, finish=finish)
         tr.flip_gains(0.0, delay, self._duration, finish)
+        none = np.zeros(0, dtype=np.int64)
+        tr.raise_prediction(finish, finish.copy(), self._duration, none, tr.edge_flags(), 1)
         if tr.orders.num_pairs:
             tr.closes_cycle(0, tr.edge_flags())
+            tr.group_closes_cycle(np.zeros(1, dtype=np.int64), tr.edge_flags())
 
     def reset(self, seed: Seed | None = None, *, adg: ActionGraph | None = None) -> None:
         """As :meth:`ADGExecutor.reset`; also forgets observed delays and flips."""

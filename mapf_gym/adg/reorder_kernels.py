@@ -1,0 +1,287 @@
+"""Compiled (numba) kernels of the online re-optimisation (:mod:`mapf_gym.adg.reorder`).
+
+* :func:`predict_finish`: predicted finish times of the actions in the receding window
+  (longest paths); :func:`raise_finish` updates them incrementally when dependencies are
+  added.
+* :func:`pair_gains`: the local gain of reversing each pair; :func:`window_pairs`: the
+  pairs inside the prediction window.
+* :func:`group_reaches`: the cycle check of flipping a group of pairs together (one
+  :func:`~mapf_gym.adg.passing_kernels.reaches` per pair, on the caller's flags flipped in
+  place and restored).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from mapf_gym.adg.passing_kernels import reaches
+
+
+@njit(cache=True)
+def predict_finish(
+    now, start_delay, duration, delivered, robot_of, first, limit, succ_ptr, succ, edge_on,
+    finish, inside, pend, ready, pos, chain, stack,
+):  # fmt: skip  # pragma: no cover - compiled
+    """Predicted finish time of the actions in a receding window (longest paths).
+
+    The window of robot ``r`` is its actions ``first[r]:limit[r]`` (its first undelivered
+    action on); dependencies from or to actions outside every window are ignored. Each
+    robot's first undelivered action starts no earlier than ``now + start_delay[r]``; every
+    action starts when its robot's previous action (if in the window) and its dependencies
+    that are on have finished, and lasts ``duration`` (s). ``finish`` (float ``[A]``)
+    receives the predicted finish times of the window's actions; the other arguments are
+    the tracker's state and graph arrays.
+
+    Each robot's chain is walked as far as its dependencies allow; a robot stopped at an
+    action is taken up again when the action's last dependency finishes (Kahn's order over
+    the type-2 dependencies only). Scratch: ``inside`` (bool), ``pend`` (int) and ``ready``
+    (float) are ``[A]``, all False / 0 on entry and on return (only the window's entries
+    are touched, so a call costs O(window), not O(A)); ``pos`` (int), ``chain`` (float) are
+    ``[N]`` and ``stack`` int ``[N + A]``, any contents.
+
+    Returns:
+        Sum over robots of the predicted finish of their window's last action (s; ``now``
+        for robots without one), or ``inf`` when the dependencies that are on have a cycle.
+    """
+    n = len(first)
+    size = 0
+    for r in range(n):
+        for u in range(first[r], limit[r]):
+            if not delivered[u]:
+                inside[u] = True
+                ready[u] = now
+                size += 1
+    top = 0
+    for r in range(n):
+        pos[r] = first[r]
+        chain[r] = -np.inf
+        if first[r] < limit[r]:
+            ready[first[r]] = now + start_delay[r]
+            stack[top] = r
+            top += 1
+        for u in range(first[r], limit[r]):
+            if inside[u]:
+                for e in range(succ_ptr[u], succ_ptr[u + 1]):
+                    if edge_on[e] and inside[succ[e]]:
+                        pend[succ[e]] += 1
+    done = 0
+    while top > 0:
+        top -= 1
+        r = stack[top]
+        u, t, end = pos[r], chain[r], limit[r]
+        while u < end:
+            if not inside[u]:  # delivered out of order: no chain dependency across it
+                u += 1
+                t = -np.inf
+                continue
+            if pend[u] > 0:
+                break
+            f = max(t, ready[u]) + duration[u]
+            finish[u] = f
+            done += 1
+            for e in range(succ_ptr[u], succ_ptr[u + 1]):
+                w = succ[e]
+                if edge_on[e] and inside[w]:
+                    ready[w] = max(ready[w], f)
+                    pend[w] -= 1
+                    if pend[w] == 0 and pos[robot_of[w]] == w:
+                        stack[top] = robot_of[w]  # it was stopped there: take it up again
+                        top += 1
+            t = f
+            u += 1
+        pos[r], chain[r] = u, t
+    total = 0.0
+    for r in range(n):
+        last = limit[r] - 1
+        total += finish[last] if last >= first[r] and inside[last] else now
+    for r in range(n):  # restore the scratch arrays
+        for u in range(first[r], limit[r]):
+            inside[u] = False
+            pend[u] = 0
+            ready[u] = 0.0
+    return np.inf if done < size else total
+
+
+@njit(cache=True)
+def pair_gains(
+    now, start_delay, duration, finish, state, pair_arrive, pair_depart, pair_edge, edge_on,
+    edge_src, in_ptr, in_pos, delivered, front, robot_of, limit, pairs,
+):  # fmt: skip  # pragma: no cover - compiled
+    """Predicted gain (s) of reversing each fixed, unsettled pair; ``-inf`` for the others.
+
+    With the predicted finish times ``finish`` of :func:`predict_finish`: the second robot
+    waits ``S_s - R_s`` for the first (its predicted start of the shared visit minus the
+    time it would be ready without the pair); reversed, it would pass right away and the
+    first robot would wait ``max(0, R_s + visit_s - S_f)``. The gain is the difference, a
+    local estimate that the caller checks against the whole prediction. Only pairs whose
+    four actions lie inside the prediction window (before ``limit`` of their robot) count,
+    and only those listed in ``pairs``; as in the prediction, dependencies from beyond the
+    window are ignored.
+    """
+    gains = np.full(len(state), -np.inf)
+    for p in pairs:
+        f = state[p]
+        if f > 1:
+            continue  # open
+        s = 1 - f
+        a_f, a_s, d_s = pair_arrive[p, f], pair_arrive[p, s], pair_depart[p, s]
+        if a_f < front[robot_of[a_f]] or delivered[a_f] or delivered[a_s]:
+            continue  # settled: the first robot is released into the location
+        if pair_depart[p, f] >= limit[robot_of[a_f]] or d_s >= limit[robot_of[a_s]]:
+            continue  # beyond the prediction window
+        r = robot_of[a_s]
+        ready = now + start_delay[r]
+        if a_s > 0 and robot_of[a_s - 1] == r and not delivered[a_s - 1]:
+            ready = finish[a_s - 1]
+        start_s = finish[a_s] - duration[a_s]
+        if start_s <= ready:
+            continue  # no wait: the other dependencies only make it ready later
+        for k in range(in_ptr[a_s], in_ptr[a_s + 1]):
+            e = in_pos[k]
+            u = edge_src[e]
+            if e == pair_edge[p, f] or not edge_on[e] or delivered[u] or u >= limit[robot_of[u]]:
+                continue
+            ready = max(ready, finish[u])
+        wait = start_s - ready
+        if wait <= 0.0:
+            continue
+        start_f = finish[a_f] - duration[a_f]
+        visit = finish[d_s] - start_s
+        gains[p] = wait - max(0.0, ready + visit - start_f)
+    return gains
+
+
+@njit(cache=True)
+def window_pairs(gate, first, limit, num_pairs):  # pragma: no cover - compiled
+    """Pairs with an arrival among the actions ``first[r]:limit[r]`` of some robot ``r``.
+
+    Returns:
+        Their ids, int ``[k]``, ascending.
+    """
+    seen = np.zeros(num_pairs, dtype=np.bool_)
+    for r in range(len(first)):
+        for u in range(first[r], limit[r]):
+            if gate[u] >= 0:
+                seen[gate[u]] = True
+    return np.flatnonzero(seen)
+
+
+@njit(cache=True)
+def group_reaches(
+    pairs, pair_state, edge_on, max_back, budget, pair_arrive, pair_depart, pair_edge,
+    planned_time, robot_of, ends, succ_ptr, succ, label, scanned_from, stack,
+):  # fmt: skip  # pragma: no cover - compiled
+    """Whether flipping the fixed ``pairs`` together under ``edge_on`` closes a cycle.
+
+    The pairs' directions are flipped in ``edge_on`` (restored before returning); then,
+    for each pair, whether its first robot's arrival reaches its second robot's departure
+    (:func:`~mapf_gym.adg.passing_kernels.reaches`, bound by that departure's planned time,
+    ``max_back`` and the latest planned departure of the pairs flipped back against the
+    plan). ``budget`` is per pair; a pair not fixed counts as a cycle. The other arguments
+    are the tracker's graph arrays and the scratch of ``reaches``.
+    """
+    k = len(pairs)
+    for i in range(k):
+        if pair_state[pairs[i]] > 1:
+            return True
+    saved = np.empty((k, 2), dtype=np.bool_)
+    for i in range(k):
+        p = pairs[i]
+        f = pair_state[p]
+        saved[i, 0], saved[i, 1] = edge_on[pair_edge[p, f]], edge_on[pair_edge[p, 1 - f]]
+        if f == 0:  # the flip adds a dependency going back in planned time
+            max_back = max(max_back, planned_time[pair_depart[p, 1]])
+    for i in range(k):
+        edge_on[pair_edge[pairs[i], pair_state[pairs[i]]]] = False
+    for i in range(k):
+        edge_on[pair_edge[pairs[i], 1 - pair_state[pairs[i]]]] = True
+    found = False
+    for i in range(k):
+        p = pairs[i]
+        f = pair_state[p]
+        a_first, d_second = pair_arrive[p, f], pair_depart[p, 1 - f]
+        bound = max(planned_time[d_second], max_back)
+        if reaches(
+            a_first, d_second, pair_edge[p, f], bound, budget, robot_of, ends, planned_time,
+            succ_ptr, succ, edge_on, label, scanned_from, stack,
+        ):  # fmt: skip
+            found = True
+            break
+    for i in range(k - 1, -1, -1):  # restore, last change first
+        p = pairs[i]
+        f = pair_state[p]
+        edge_on[pair_edge[p, 1 - f]] = saved[i, 1]
+        edge_on[pair_edge[p, f]] = saved[i, 0]
+    return found
+
+
+@njit(cache=True)
+def _inside(u, delivered, robot_of, first, limit):  # pragma: no cover - compiled
+    r = robot_of[u]
+    return first[r] <= u < limit[r] and not delivered[u]
+
+
+@njit(cache=True)
+def raise_finish(
+    base, finish, touched, duration, delivered, robot_of, first, limit, succ_ptr, succ,
+    edge_on, add_src, add_dst, cap,
+):  # fmt: skip  # pragma: no cover - compiled
+    """Predicted finish times after adding dependencies to a prediction (incremental).
+
+    ``base`` holds the finish times :func:`predict_finish` computed under ``edge_on`` over
+    the window ``first[r]:limit[r]``. Adding the dependencies ``add_src[k] -> add_dst[k]``
+    can only delay actions; the delays are pushed forward from the added targets along
+    robot chains, the dependencies that are on and the added ones, so the cost is the size
+    of the part that moves, not the window's. ``finish`` (float ``[A]``) must equal ``base``
+    on entry and receives the new times; ``touched`` (int scratch, at least ``cap``
+    entries) receives the actions that moved (restore ``finish`` from ``base`` there).
+
+    Returns:
+        (change of the sum over robots of the window's last finish, s; number of touched
+        entries), the change ``inf`` when more than ``cap`` updates were needed (a cycle).
+    """
+    delta, count, updates = 0.0, 0, 0
+    size = 8 * cap + len(add_src) + 1
+    act = np.empty(size, dtype=np.int64)
+    val = np.empty(size)
+    top = 0
+    for k in range(len(add_src)):
+        u, w = add_src[k], add_dst[k]
+        if _inside(u, delivered, robot_of, first, limit) and _inside(
+            w, delivered, robot_of, first, limit
+        ):
+            act[top], val[top] = w, finish[u] + duration[w]
+            top += 1
+    while top > 0:
+        top -= 1
+        w, v = act[top], val[top]
+        if v <= finish[w]:
+            continue
+        updates += 1
+        if updates > cap:
+            return np.inf, count
+        if finish[w] == base[w]:
+            touched[count] = w
+            count += 1
+        r = robot_of[w]
+        if w == limit[r] - 1:
+            delta += v - finish[w]
+        finish[w] = v
+        if top + succ_ptr[w + 1] - succ_ptr[w] + 1 + len(add_src) >= size:
+            return np.inf, count  # out of stack: treated as a cycle (never accepted)
+        nxt = w + 1
+        if nxt < limit[r] and not delivered[nxt]:
+            act[top], val[top] = nxt, v + duration[nxt]
+            top += 1
+        for e in range(succ_ptr[w], succ_ptr[w + 1]):
+            x = succ[e]
+            if edge_on[e] and _inside(x, delivered, robot_of, first, limit):
+                act[top], val[top] = x, v + duration[x]
+                top += 1
+        for k in range(len(add_src)):
+            x = add_dst[k]
+            if add_src[k] == w and _inside(x, delivered, robot_of, first, limit):
+                act[top], val[top] = x, v + duration[x]
+                top += 1
+    return delta, count
