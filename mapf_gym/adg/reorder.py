@@ -43,6 +43,27 @@ CHECK_BUDGET = 2_000
 
 
 @dataclass(frozen=True)
+class Buffers:
+    """Arrays a re-optimisation writes its predictions into, reused from round to round.
+
+    Attributes:
+        finish: float ``[A]``: predicted finish times, s.
+        work: float ``[A]``: the search's working copy of them, s.
+        flags: bool ``[E]``: the dependency flags predicted with.
+    """
+
+    finish: np.ndarray
+    work: np.ndarray
+    flags: np.ndarray
+
+    @classmethod
+    def of(cls, tr: PassingTracker) -> Buffers:
+        """Buffers sized for the tracker's graph."""
+        a, e = len(tr.delivered), len(tr.orders.type2_dst)
+        return cls(np.zeros(a), np.zeros(a), np.zeros(e, dtype=bool))
+
+
+@dataclass(frozen=True)
 class Forecast:
     """What a re-optimisation predicts with.
 
@@ -50,11 +71,13 @@ class Forecast:
         now: current time, s.
         start_delay: float ``[N]``: extra wait expected before each robot's next action, s.
         duration: float ``[A]``: expected duration of each action, s.
+        buffers: arrays to predict into (``None``: allocated per call).
     """
 
     now: float
     start_delay: np.ndarray
     duration: np.ndarray
+    buffers: Buffers | None = None
 
 
 @dataclass(frozen=True)
@@ -125,8 +148,9 @@ class _Root:
 
 
 def _root(tr: PassingTracker, fc: Forecast) -> _Root:
-    flags = tr.prediction_flags()
-    finish = np.empty(len(fc.duration))
+    buf = fc.buffers
+    flags = tr.prediction_flags(None if buf is None else buf.flags)
+    finish = np.empty(len(fc.duration)) if buf is None else buf.finish
     value = _predict(tr, fc, flags, finish)
     gains = tr.flip_gains(fc.now, fc.start_delay, fc.duration, finish, edge_on=flags)
     return _Root(flags, finish, value, gains)
@@ -202,18 +226,23 @@ class _Search:
     """Best-first search over keep (0) / flip (1) / relaxed (-1) decisions per group.
 
     Every node is evaluated incrementally from one prediction with all groups relaxed
-    (:meth:`PassingTracker.raise_prediction`): a decision only adds dependencies.
+    (:meth:`PassingTracker.raise_prediction`): a decision only adds dependencies. It is
+    computed in the root's arrays (the root is not used after).
     """
 
-    def __init__(self, tr: PassingTracker, fc: Forecast, groups: list[np.ndarray]):
+    def __init__(self, tr: PassingTracker, fc: Forecast, groups: list[np.ndarray], root: _Root):
         self.tr, self.fc, self.groups = tr, fc, groups
         o = tr.orders
-        self.flags = tr.prediction_flags()
+        self.flags = root.flags
         for g in groups:
             self.flags[o.pair_edge[g].ravel()] = False
-        self.base = np.empty(len(fc.duration))
+        self.base = root.finish
         self.value = _predict(tr, fc, self.flags, self.base)
-        self.finish = self.base.copy()
+        if fc.buffers is None:
+            self.finish = self.base.copy()
+        else:
+            self.finish = fc.buffers.work
+            np.copyto(self.finish, self.base)
         self.cap = 4 * int((tr.window_end() - tr.next_action - tr.orders.offsets[:-1]).sum()) + 64
         self.nodes = 1
         inside = tr.switchable()
@@ -313,7 +342,7 @@ def search_orders(
     groups = candidate_groups(tr, root.gains, max_groups)
     if not groups:
         return greedy
-    search = _Search(tr, fc, groups)
+    search = _Search(tr, fc, groups, root)
     value, decision = search.run(greedy.objective, max_nodes)
     if decision is None:
         return Reordering(greedy.groups, greedy.objective, greedy.baseline, search.nodes)

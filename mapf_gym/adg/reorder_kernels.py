@@ -3,8 +3,7 @@
 * :func:`predict_finish`: predicted finish times of the actions in the receding window
   (longest paths); :func:`raise_finish` updates them incrementally when dependencies are
   added.
-* :func:`pair_gains`: the local gain of reversing each pair; :func:`window_pairs`: the
-  pairs inside the prediction window.
+* :func:`pair_gains`: the local gain of reversing each pair inside the window.
 * :func:`group_reaches`: the cycle check of flipping a group of pairs together (one
   :func:`~mapf_gym.adg.passing_kernels.reaches` per pair, on the caller's flags flipped in
   place and restored).
@@ -20,8 +19,8 @@ from mapf_gym.adg.passing_kernels import reaches
 
 @njit(cache=True)
 def predict_finish(
-    now, start_delay, duration, delivered, robot_of, first, limit, succ_ptr, succ, edge_on,
-    finish, inside, pend, ready, pos, chain, stack,
+    now, start_delay, duration, delivered, robot_of, first, limit, succ_ptr, succ, succ_robot,
+    edge_on, finish, pend, ready, live_ptr, pos, chain, live_end, stack, live,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Predicted finish time of the actions in a receding window (longest paths).
 
@@ -31,14 +30,16 @@ def predict_finish(
     action starts when its robot's previous action (if in the window) and its dependencies
     that are on have finished, and lasts ``duration`` (s). ``finish`` (float ``[A]``)
     receives the predicted finish times of the window's actions; the other arguments are
-    the tracker's state and graph arrays.
+    the tracker's state and graph arrays (``succ_robot``: the robot of each successor).
 
-    Each robot's chain is walked as far as its dependencies allow; a robot stopped at an
-    action is taken up again when the action's last dependency finishes (Kahn's order over
-    the type-2 dependencies only). Scratch: ``inside`` (bool), ``pend`` (int) and ``ready``
-    (float) are ``[A]``, all False / 0 on entry and on return (only the window's entries
-    are touched, so a call costs O(window), not O(A)); ``pos`` (int), ``chain`` (float) are
-    ``[N]`` and ``stack`` int ``[N + A]``, any contents.
+    The dependencies inside the window are listed once (``live``); then each robot's chain
+    is walked as far as they allow, and a robot stopped at an action is taken up again when
+    the action's last dependency finishes (Kahn's order over the type-2 dependencies only).
+    Scratch: ``pend`` (int, 1 + the dependencies not finished yet of each action in the
+    window, 0 outside), ``ready`` (float) and ``live_ptr`` (int) are ``[A]``, ``pend`` and
+    ``ready`` 0 on entry and on return (only the window's entries are touched, so a call
+    costs O(window), not O(A)); ``pos`` (int), ``chain`` (float), ``live_end`` (int) are
+    ``[N]``, ``stack`` int ``[N + A]`` and ``live`` int ``[E]``, any contents.
 
     Returns:
         Sum over robots of the predicted finish of their window's last action (s; ``now``
@@ -49,10 +50,11 @@ def predict_finish(
     for r in range(n):
         for u in range(first[r], limit[r]):
             if not delivered[u]:
-                inside[u] = True
+                pend[u] = 1
                 ready[u] = now
                 size += 1
     top = 0
+    m = 0
     for r in range(n):
         pos[r] = first[r]
         chain[r] = -np.inf
@@ -61,43 +63,48 @@ def predict_finish(
             stack[top] = r
             top += 1
         for u in range(first[r], limit[r]):
-            if inside[u]:
-                for e in range(succ_ptr[u], succ_ptr[u + 1]):
-                    if edge_on[e] and inside[succ[e]]:
-                        pend[succ[e]] += 1
+            live_ptr[u] = m
+            if pend[u] == 0:
+                continue
+            for e in range(succ_ptr[u], succ_ptr[u + 1]):
+                q, w = succ_robot[e], succ[e]
+                if edge_on[e] and first[q] <= w < limit[q] and pend[w] > 0:
+                    pend[w] += 1
+                    live[m] = w
+                    m += 1
+        live_end[r] = m
     done = 0
     while top > 0:
         top -= 1
         r = stack[top]
         u, t, end = pos[r], chain[r], limit[r]
         while u < end:
-            if not inside[u]:  # delivered out of order: no chain dependency across it
+            if pend[u] == 0:  # delivered out of order: no chain dependency across it
                 u += 1
                 t = -np.inf
                 continue
-            if pend[u] > 0:
+            if pend[u] > 1:
                 break
             f = max(t, ready[u]) + duration[u]
             finish[u] = f
             done += 1
-            for e in range(succ_ptr[u], succ_ptr[u + 1]):
-                w = succ[e]
-                if edge_on[e] and inside[w]:
-                    ready[w] = max(ready[w], f)
-                    pend[w] -= 1
-                    if pend[w] == 0 and pos[robot_of[w]] == w:
-                        stack[top] = robot_of[w]  # it was stopped there: take it up again
-                        top += 1
+            stop = live_ptr[u + 1] if u + 1 < end else live_end[r]
+            for k in range(live_ptr[u], stop):
+                w = live[k]
+                ready[w] = max(ready[w], f)
+                pend[w] -= 1
+                if pend[w] == 1 and pos[robot_of[w]] == w:
+                    stack[top] = robot_of[w]  # it was stopped there: take it up again
+                    top += 1
             t = f
             u += 1
         pos[r], chain[r] = u, t
     total = 0.0
     for r in range(n):
         last = limit[r] - 1
-        total += finish[last] if last >= first[r] and inside[last] else now
+        total += finish[last] if last >= first[r] and pend[last] > 0 else now
     for r in range(n):  # restore the scratch arrays
         for u in range(first[r], limit[r]):
-            inside[u] = False
             pend[u] = 0
             ready[u] = 0.0
     return np.inf if done < size else total
@@ -106,7 +113,7 @@ def predict_finish(
 @njit(cache=True)
 def pair_gains(
     now, start_delay, duration, finish, state, pair_arrive, pair_depart, pair_edge, edge_on,
-    edge_src, in_ptr, in_pos, delivered, front, robot_of, limit, pairs,
+    edge_src, in_ptr, in_pos, delivered, front, robot_of, first, limit, gate,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Predicted gain (s) of reversing each fixed, unsettled pair; ``-inf`` for the others.
 
@@ -115,56 +122,48 @@ def pair_gains(
     time it would be ready without the pair); reversed, it would pass right away and the
     first robot would wait ``max(0, R_s + visit_s - S_f)``. The gain is the difference, a
     local estimate that the caller checks against the whole prediction. Only pairs whose
-    four actions lie inside the prediction window (before ``limit`` of their robot) count,
-    and only those listed in ``pairs``; as in the prediction, dependencies from beyond the
-    window are ignored.
+    four actions lie inside the prediction window ``first[r]:limit[r]`` of their robot
+    count (``gate``: the pair whose arrival each action is, or -1); as in the prediction,
+    dependencies from beyond the window are ignored. The window is scanned robot by robot
+    (the pairs' second arrivals), so that a pair without a wait costs a few reads.
     """
     gains = np.full(len(state), -np.inf)
-    for p in pairs:
-        f = state[p]
-        if f > 1:
-            continue  # open
-        s = 1 - f
-        a_f, a_s, d_s = pair_arrive[p, f], pair_arrive[p, s], pair_depart[p, s]
-        if a_f < front[robot_of[a_f]] or delivered[a_f] or delivered[a_s]:
-            continue  # settled: the first robot is released into the location
-        if pair_depart[p, f] >= limit[robot_of[a_f]] or d_s >= limit[robot_of[a_s]]:
-            continue  # beyond the prediction window
-        r = robot_of[a_s]
-        ready = now + start_delay[r]
-        if a_s > 0 and robot_of[a_s - 1] == r and not delivered[a_s - 1]:
-            ready = finish[a_s - 1]
-        start_s = finish[a_s] - duration[a_s]
-        if start_s <= ready:
-            continue  # no wait: the other dependencies only make it ready later
-        for k in range(in_ptr[a_s], in_ptr[a_s + 1]):
-            e = in_pos[k]
-            u = edge_src[e]
-            if e == pair_edge[p, f] or not edge_on[e] or delivered[u] or u >= limit[robot_of[u]]:
-                continue
-            ready = max(ready, finish[u])
-        wait = start_s - ready
-        if wait <= 0.0:
-            continue
-        start_f = finish[a_f] - duration[a_f]
-        visit = finish[d_s] - start_s
-        gains[p] = wait - max(0.0, ready + visit - start_f)
-    return gains
-
-
-@njit(cache=True)
-def window_pairs(gate, first, limit, num_pairs):  # pragma: no cover - compiled
-    """Pairs with an arrival among the actions ``first[r]:limit[r]`` of some robot ``r``.
-
-    Returns:
-        Their ids, int ``[k]``, ascending.
-    """
-    seen = np.zeros(num_pairs, dtype=np.bool_)
     for r in range(len(first)):
-        for u in range(first[r], limit[r]):
-            if gate[u] >= 0:
-                seen[gate[u]] = True
-    return np.flatnonzero(seen)
+        for a_s in range(first[r], limit[r]):
+            if delivered[a_s]:
+                continue
+            ready = now + start_delay[r]  # without the pair: after the robot's previous action
+            if a_s > first[r] and not delivered[a_s - 1]:
+                ready = finish[a_s - 1]
+            start_s = finish[a_s] - duration[a_s]
+            if start_s <= ready:
+                continue  # no wait: the other dependencies only make it ready later
+            p = gate[a_s]
+            if p < 0 or state[p] > 1:
+                continue  # not a pair's arrival, or its pair is open
+            f = state[p]
+            s = 1 - f
+            if pair_arrive[p, s] != a_s:
+                continue  # the first robot's arrival
+            a_f, d_s = pair_arrive[p, f], pair_depart[p, s]
+            if a_f < front[robot_of[a_f]] or delivered[a_f]:
+                continue  # settled: the first robot is released into the location
+            if pair_depart[p, f] >= limit[robot_of[a_f]] or d_s >= limit[r]:
+                continue  # beyond the prediction window
+            for k in range(in_ptr[a_s], in_ptr[a_s + 1]):
+                e = in_pos[k]
+                u = edge_src[e]
+                if e == pair_edge[p, f] or not edge_on[e] or delivered[u]:
+                    continue
+                if u < limit[robot_of[u]]:
+                    ready = max(ready, finish[u])
+            wait = start_s - ready
+            if wait <= 0.0:
+                continue
+            start_f = finish[a_f] - duration[a_f]
+            visit = finish[d_s] - start_s
+            gains[p] = wait - max(0.0, ready + visit - start_f)
+    return gains
 
 
 @njit(cache=True)

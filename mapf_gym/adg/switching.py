@@ -15,6 +15,7 @@ from typing import Protocol
 import numpy as np
 
 from mapf_gym.adg.arrays import PairState
+from mapf_gym.adg.prediction import WindowPrediction
 from mapf_gym.adg.tracker import ADGTracker
 from mapf_gym.errors import ExecutionError
 
@@ -52,11 +53,9 @@ class PassingGraph(Protocol):
 
 #: Most actions one flip's cycle check scans; beyond it the flip is refused.
 FLIP_BUDGET = 200_000
-#: Actions per robot (from its next one) that :meth:`PassingTracker.predict` looks ahead.
-HORIZON = 24
 
 
-class PassingTracker(ADGTracker):
+class PassingTracker(WindowPrediction, ADGTracker):
     """Releases over switchable passing orders (see the module docstring).
 
     Args:
@@ -64,7 +63,8 @@ class PassingTracker(ADGTracker):
 
     Attributes:
         orders: the graph.
-        horizon: actions per robot the predictions look ahead (a receding horizon).
+        horizon: actions per robot the predictions look ahead (a receding horizon; the
+            predictions are :class:`~mapf_gym.adg.prediction.WindowPrediction`'s).
     """
 
     def __init__(self, orders: PassingGraph):
@@ -74,14 +74,8 @@ class PassingTracker(ADGTracker):
         self._scanned = self._label.copy()
         self._stack = np.empty(n + 1 + len(orders.type2_dst), dtype=np.int64)
         self._flip_changed = np.zeros(n, dtype=bool)
-        self.horizon = HORIZON
         super().__init__(orders)
-        self._touched = np.empty(0, dtype=np.int64)
-        self.last_touched = self._touched
-        a = self._total  # scratch of :meth:`predict`: zero between calls, then any contents
-        zeros = (np.zeros(a, dtype=bool), np.zeros(a, dtype=np.int32), np.zeros(a))
-        per_robot = (np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n + a, dtype=np.int64))
-        self._predict_scratch = (*zeros, *per_robot)
+        self._init_prediction(n)
 
     def reset(self) -> None:
         """Forget every completion, claim and flip."""
@@ -275,128 +269,9 @@ class PassingTracker(ADGTracker):
         settled = (a_first < self._front[self._robot_of[a_first]]) | self._delivered[a_first]
         return ids[~settled & (self._robot_of[a_first] == first)]
 
-    def prediction_flags(self) -> np.ndarray:
-        """A copy of the dependency flags with both directions of every open pair off.
-
-        Open pairs are decided at run time; predictions relax them (a lower bound).
-        """
-        flags = self._edge_on.copy()
-        flags[self.orders.pair_edge[self._pair_state == PairState.OPEN].ravel()] = False
-        return flags
-
     def take_changed(self) -> np.ndarray:
         """Robots (int ``[k]``) whose releases grew through flips since the last call."""
         mask = self._flip_changed
         out = np.flatnonzero(mask)
         mask[:] = False
         return out
-
-    def predict(
-        self,
-        now: float,
-        start_delay: np.ndarray,
-        duration: np.ndarray,
-        edge_on: np.ndarray | None = None,
-        finish: np.ndarray | None = None,
-    ) -> float:
-        """Predicted sum of the robots' finish times (s) within the receding horizon.
-
-        Each robot's next :attr:`horizon` actions count, over the dependencies that are on.
-
-        Args:
-            now: current time, s.
-            start_delay: float ``[N]``: extra wait before each robot's next action, s.
-            duration: float ``[A]``: each action's expected duration, s.
-            edge_on: dependency flags to predict with (default: the tracker's).
-            finish: optional float ``[A]`` receiving each action's predicted finish, s.
-
-        Returns:
-            The sum, or ``inf`` if the flags have a cycle.
-        """
-        out = np.empty(self._total) if finish is None else finish
-        on = self._edge_on if edge_on is None else edge_on
-        args = (self._delivered, self._robot_of, self._next, self.window_end())
-        scratch = self._predict_scratch
-        total = _reorder_kernels().predict_finish(
-            float(now), start_delay, duration, *args, self._out_ptr, self._succ, on, out, *scratch
-        )
-        return float(total)
-
-    def window_end(self) -> np.ndarray:
-        """One past the last action of each robot's prediction window (global), int ``[N]``."""
-        return np.minimum(self._next + self.horizon, self._ends)
-
-    def flip_gains(
-        self,
-        now: float,
-        start_delay: np.ndarray,
-        duration: np.ndarray,
-        finish: np.ndarray,
-        edge_on: np.ndarray | None = None,
-    ) -> np.ndarray:
-        """Local predicted gain (s) of flipping each pair; ``-inf`` where none.
-
-        See :func:`~mapf_gym.adg.reorder_kernels.pair_gains`: the pairs with an arrival
-        inside the prediction window (:func:`~mapf_gym.adg.reorder_kernels.window_pairs`).
-
-        Args:
-            now: current time, s.
-            start_delay: as for :meth:`predict`.
-            duration: as for :meth:`predict`.
-            finish: the predicted finish times :meth:`predict` wrote.
-            edge_on: the flags the prediction used (default: the tracker's).
-        """
-        o = self.orders
-        on = self._edge_on if edge_on is None else edge_on
-        graph = (o.pair_arrive, o.pair_depart, o.pair_edge, on, o.edge_src)
-        state = (o.in_ptr, o.in_pos, self._delivered, self._front, self._robot_of)
-        limit = self.window_end()
-        pairs = _reorder_kernels().window_pairs(self._gate, self._next, limit, len(o.pair_edge))
-        return _reorder_kernels().pair_gains(
-            float(now),
-            start_delay,
-            duration,
-            finish,
-            self._pair_state,
-            *graph,
-            *state,
-            limit,
-            pairs,
-        )
-
-    def raise_prediction(
-        self,
-        base: np.ndarray,
-        finish: np.ndarray,
-        duration: np.ndarray,
-        edges: np.ndarray,
-        edge_on: np.ndarray,
-        cap: int,
-    ) -> float:
-        """Change (s) of the predicted sum when the dependency entries ``edges`` are added.
-
-        See :func:`~mapf_gym.adg.reorder_kernels.raise_finish`: ``base`` are the finish
-        times :meth:`predict` computed under ``edge_on`` (without ``edges``); ``finish``
-        (equal to ``base`` on entry) receives the new times and must be restored from
-        ``base`` at :attr:`last_touched` before the next call.
-
-        Args:
-            base: float ``[A]``, s.
-            finish: float ``[A]``, s.
-            duration: float ``[A]``: each action's expected duration, s.
-            edges: int ``[k]`` successor entries to add.
-            edge_on: the flags of the base prediction.
-            cap: most updates before a cycle is assumed (the change is then ``inf``).
-        """
-        o = self.orders
-        touched = self._touched
-        if len(touched) < cap:
-            touched = self._touched = np.empty(cap, dtype=np.int64)
-        src = np.ascontiguousarray(o.edge_src[edges])
-        dst = np.ascontiguousarray(o.type2_dst[edges])
-        delta, count = _reorder_kernels().raise_finish(
-            base, finish, touched, duration, self._delivered, self._robot_of, self._next,
-            self.window_end(), self._out_ptr, self._succ, edge_on, src, dst, int(cap),
-        )  # fmt: skip
-        self.last_touched = touched[:count]
-        return float(delta)

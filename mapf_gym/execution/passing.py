@@ -35,6 +35,7 @@ import numpy as np
 
 from mapf_gym.errors import ConfigError
 from mapf_gym.execution.executor import ADGExecutor
+from mapf_gym.execution.stpg_kernels import observe_stops
 
 if TYPE_CHECKING:  # pragma: no cover
     from mapf_gym.adg.passing import PassingOrders
@@ -188,10 +189,13 @@ class STPGExecutor(BTPGExecutor):
 
     def _make_tracker(self, adg: ActionGraph) -> PassingTracker:
         from mapf_gym.adg.features import nominal_durations
+        from mapf_gym.adg.reorder import Buffers
 
         self._duration = np.ascontiguousarray(nominal_durations(adg, self.robot))
         orders = passing_orders_of(adg)
-        return orders.with_states(self.open_bidirectional, self.lookahead, self.hold).tracker()
+        tr = orders.with_states(self.open_bidirectional, self.lookahead, self.hold).tracker()
+        self._buffers = Buffers.of(tr)  # the rounds' predictions, reused
+        return tr
 
     def warm_up(self) -> None:
         """Compile the step's kernels and the re-optimisation's (prediction, gains, checks)."""
@@ -206,6 +210,7 @@ class STPGExecutor(BTPGExecutor):
         if tr.orders.num_pairs:
             tr.closes_cycle(0, tr.edge_flags())
             tr.group_closes_cycle(np.zeros(1, dtype=np.int64), tr.edge_flags())
+            tr.group_of(0, 1)  # sorts the pairs by robots once
 
     def reset(self, seed: Seed | None = None, *, adg: ActionGraph | None = None) -> None:
         """As :meth:`ADGExecutor.reset`; also forgets observed delays and flips."""
@@ -227,13 +232,13 @@ class STPGExecutor(BTPGExecutor):
         A delay seen within ``min_interval`` of the last round waits for the next one.
         Robots the policy holds are not delayed (their stop is the policy's choice).
         """
-        w, dt = self.world, self.robot.control_dt
-        still = (np.abs(w.speeds) <= self.robot.rest_speed) & (np.abs(w.angular_speeds) < 1e-3)
-        busy = ~self._finished & (self._cur < self._known) & ~self.policy_held
-        was = self._stopped
-        self._stopped = np.where(busy & still, was + dt, 0.0)
+        w, rob = self.world, self.robot
+        seen = observe_stops(
+            w.speeds, w.angular_speeds, rob.rest_speed, self._finished, self._cur, self._known,
+            self._clock.held, self._stopped, rob.control_dt, self.detect_delay,
+        )  # fmt: skip
+        self._seen |= bool(seen)
         now = float(w.time)
-        self._seen |= bool(np.any((self._stopped >= self.detect_delay) & (was < self.detect_delay)))
         due = self.period is not None and now - self._last_round >= self.period
         if (self._seen or due) and now - self._last_round >= self.min_interval:
             self._last_round, self._seen = now, False
@@ -247,7 +252,7 @@ class STPGExecutor(BTPGExecutor):
         self.num_rounds += 1
         delayed = self._stopped >= self.detect_delay
         delay = np.where(delayed, np.maximum(self.assumed_delay - self._stopped, 0.0), 0.0)
-        fc = Forecast(now, delay, self._duration)
+        fc = Forecast(now, delay, self._duration, self._buffers)
         if self.search == "greedy":
             result = greedy_orders(tr, fc, self.max_flips, self.min_gain)
         else:
