@@ -201,16 +201,9 @@ def candidate_groups(tr: PassingTracker, gains: np.ndarray, limit: int) -> list[
     keys, inverse = np.unique(_group_key(tr, waiting), return_inverse=True)
     best = np.full(len(keys), -np.inf)
     np.maximum.at(best, inverse, gains[waiting])
-    ranked = keys[np.lexsort((keys, -best))][:limit].tolist()  # best gain first, lower key
-    n = len(tr.orders.offsets) - 1
-    out, flags_now = [], tr.edge_flags()
-    for k in ranked:
-        group = tr.group_of(*divmod(k, n))
-        if not tr.group_closes_cycle(group, flags_now, budget=CHECK_BUDGET):
-            out.append(group)
-            if len(out) == limit:
-                break
-    return out
+    ranked = keys[np.lexsort((keys, -best))][:limit]  # best gain first, then lower key
+    first, second = np.divmod(ranked, len(tr.orders.offsets) - 1)
+    return tr.flippable_groups(first, second, limit, CHECK_BUDGET)
 
 
 def _group_key(tr: PassingTracker, pairs: np.ndarray) -> np.ndarray:

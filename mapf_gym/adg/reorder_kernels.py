@@ -284,3 +284,59 @@ def raise_finish(
                 act[top], val[top] = x, v + duration[x]
                 top += 1
     return delta, count
+
+
+@njit(cache=True)
+def flippable_groups(
+    firsts, seconds, limit, keys, order, num_robots, pair_state, pair_arrive, front, delivered,
+    max_back, budget, pair_depart, pair_edge, planned_time, robot_of, ends, succ_ptr, succ,
+    edge_on, label, scanned_from, stack,
+):  # fmt: skip  # pragma: no cover - compiled
+    """The groups of robot ``firsts[i]`` passing before ``seconds[i]`` that flip acyclically.
+
+    A group is every fixed, unsettled pair between the two robots in that order, by
+    ascending id (``keys`` / ``order``: the pair ids sorted by their two robots' key
+    ``min * num_robots + max``). They are taken in the order given and each is checked with
+    :func:`group_reaches` (on ``edge_on``, restored); at most ``limit`` of those that pass
+    are returned. The other arguments are the tracker's arrays and the scratch of
+    :func:`~mapf_gym.adg.passing_kernels.reaches`.
+
+    Returns:
+        ``(ptr, ids)``: group ``g`` is ``ids[ptr[g]:ptr[g + 1]]``.
+    """
+    los = np.empty(len(firsts), dtype=np.int64)
+    his = np.empty(len(firsts), dtype=np.int64)
+    size = 0
+    for i in range(len(firsts)):
+        a, b = firsts[i], seconds[i]
+        k = min(a, b) * num_robots + max(a, b)
+        los[i] = np.searchsorted(keys, k, side="left")
+        his[i] = np.searchsorted(keys, k, side="right")
+        size += his[i] - los[i]
+    ids = np.empty(size, dtype=np.int64)
+    ptr = np.zeros(len(firsts) + 1, dtype=np.int64)
+    m = g = 0
+    for i in range(len(firsts)):
+        if g == limit:
+            break
+        start = m
+        for j in range(los[i], his[i]):
+            p = order[j]
+            s = pair_state[p]
+            if s > 1:
+                continue  # open
+            a_first = pair_arrive[p, s]
+            if a_first < front[robot_of[a_first]] or delivered[a_first]:
+                continue  # settled
+            if robot_of[a_first] == firsts[i]:
+                ids[m] = p
+                m += 1
+        if group_reaches(
+            ids[start:m], pair_state, edge_on, max_back, budget, pair_arrive, pair_depart,
+            pair_edge, planned_time, robot_of, ends, succ_ptr, succ, label, scanned_from, stack,
+        ):  # fmt: skip
+            m = start  # refused: it closes a cycle
+            continue
+        g += 1
+        ptr[g] = m
+    return ptr[: g + 1], ids[:m]

@@ -251,15 +251,19 @@ class PassingTracker(WindowPrediction, ADGTracker):
         limit = self.window_end()[self._robot_of[o.pair_depart]]
         return fixed & ~settled & (o.pair_depart < limit).all(axis=1)
 
-    def group_of(self, first: int, second: int) -> np.ndarray:
-        """Fixed, unsettled pairs where robot ``first`` passes before ``second`` (ascending ids)."""
-        if not hasattr(self, "_by_robots"):  # static: pair ids sorted by their two robots
+    def _pairs_by_robots(self) -> tuple[np.ndarray, np.ndarray]:
+        """(sorted keys ``min * N + max`` of the pairs' two robots, pair ids in that order)."""
+        if not hasattr(self, "_by_robots"):  # static
             o = self.orders
             r = o.robot[o.pair_arrive]
             ukey = np.minimum(r[:, 0], r[:, 1]) * self._n + np.maximum(r[:, 0], r[:, 1])
             order = np.argsort(ukey, kind="stable")
-            self._by_robots = (ukey[order], order)
-        keys, order = self._by_robots
+            self._by_robots = (np.ascontiguousarray(ukey[order]), order)
+        return self._by_robots
+
+    def group_of(self, first: int, second: int) -> np.ndarray:
+        """Fixed, unsettled pairs where robot ``first`` passes before ``second`` (ascending ids)."""
+        keys, order = self._pairs_by_robots()
         k = min(first, second) * self._n + max(first, second)
         ids = order[np.searchsorted(keys, k) : np.searchsorted(keys, k, side="right")]
         o = self.orders
@@ -268,6 +272,31 @@ class PassingTracker(WindowPrediction, ADGTracker):
         a_first = o.pair_arrive[ids, state]
         settled = (a_first < self._front[self._robot_of[a_first]]) | self._delivered[a_first]
         return ids[~settled & (self._robot_of[a_first] == first)]
+
+    def flippable_groups(
+        self, firsts: np.ndarray, seconds: np.ndarray, limit: int, budget: int = FLIP_BUDGET
+    ) -> list[np.ndarray]:
+        """The first ``limit`` groups ``group_of(firsts[i], seconds[i])`` that flip acyclically.
+
+        Each group is checked on its own (:meth:`group_closes_cycle` under the tracker's flags),
+        in the order given.
+
+        Args:
+            firsts: int ``[k]`` robots passing first.
+            seconds: int ``[k]`` robots passing second.
+            limit: most groups returned.
+            budget: as for :meth:`closes_cycle` (per pair).
+        """
+        o = self.orders
+        keys, order = self._pairs_by_robots()
+        robots = (np.ascontiguousarray(firsts, np.int64), np.ascontiguousarray(seconds, np.int64))
+        ptr, ids = _reorder_kernels().flippable_groups(
+            *robots, int(limit), keys, order, self._n, self._pair_state, o.pair_arrive, self._front,
+            self._delivered, self._max_back, int(budget), o.pair_depart, o.pair_edge,
+            o.planned_time, self._robot_of, self._ends, self._out_ptr, self._succ, self._edge_on,
+            self._label, self._scanned, self._stack,
+        )  # fmt: skip
+        return [ids[a:b] for a, b in zip(ptr[:-1].tolist(), ptr[1:].tolist())]
 
     def take_changed(self) -> np.ndarray:
         """Robots (int ``[k]``) whose releases grew through flips since the last call."""
