@@ -42,10 +42,10 @@ class WindowPrediction:
         self.horizon = HORIZON
         self._touched = np.empty(0, dtype=np.int64)
         self.last_touched = self._touched
-        self._succ_robot = np.ascontiguousarray(self._robot_of[self._succ])  # [E]
-        per_action = (np.zeros(a, dtype=np.int32), np.zeros(a), np.zeros(a, dtype=np.int64))
+        self._succ_robot = self._robot_of[self._succ].astype(np.int32)  # [E]
+        per_action = (np.zeros(a, dtype=np.int32), np.zeros(a, dtype=np.int32))
         per_robot = (np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n, dtype=np.int64))
-        lists = (np.zeros(n + a, dtype=np.int64), np.zeros(len(self._succ), dtype=np.int64))
+        lists = (np.zeros(n + a, dtype=np.int64), np.zeros(len(self._succ), dtype=np.int32))
         self._predict_scratch = (*per_action, *per_robot, *lists)
 
     def prediction_flags(self, out: np.ndarray | None = None) -> np.ndarray:

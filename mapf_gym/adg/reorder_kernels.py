@@ -20,7 +20,7 @@ from mapf_gym.adg.passing_kernels import reaches
 @njit(cache=True)
 def predict_finish(
     now, start_delay, duration, delivered, robot_of, first, limit, succ_ptr, succ, succ_robot,
-    edge_on, finish, pend, ready, live_ptr, pos, chain, live_end, stack, live,
+    edge_on, finish, pend, live_ptr, pos, chain, live_end, stack, live,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Predicted finish time of the actions in a receding window (longest paths).
 
@@ -35,11 +35,13 @@ def predict_finish(
     The dependencies inside the window are listed once (``live``); then each robot's chain
     is walked as far as they allow, and a robot stopped at an action is taken up again when
     the action's last dependency finishes (Kahn's order over the type-2 dependencies only).
+    Until an action is done, ``finish`` holds the time its dependencies let it start.
     Scratch: ``pend`` (int, 1 + the dependencies not finished yet of each action in the
-    window, 0 outside), ``ready`` (float) and ``live_ptr`` (int) are ``[A]``, ``pend`` and
-    ``ready`` 0 on entry and on return (only the window's entries are touched, so a call
-    costs O(window), not O(A)); ``pos`` (int), ``chain`` (float), ``live_end`` (int) are
-    ``[N]``, ``stack`` int ``[N + A]`` and ``live`` int ``[E]``, any contents.
+    window, 0 outside) and ``live_ptr`` (int) are ``[A]``, ``pend`` 0 on entry and on
+    return (only the window's entries are touched, so a call costs O(window), not O(A));
+    ``pos`` (int), ``chain`` (float), ``live_end`` (int) are ``[N]``, ``stack`` int
+    ``[N + A]`` and ``live`` int ``[E]``, any contents. With a cycle, the finish times of
+    the actions on or after it are left unspecified.
 
     Returns:
         Sum over robots of the predicted finish of their window's last action (s; ``now``
@@ -51,7 +53,7 @@ def predict_finish(
         for u in range(first[r], limit[r]):
             if not delivered[u]:
                 pend[u] = 1
-                ready[u] = now
+                finish[u] = now
                 size += 1
     top = 0
     m = 0
@@ -59,7 +61,7 @@ def predict_finish(
         pos[r] = first[r]
         chain[r] = -np.inf
         if first[r] < limit[r]:
-            ready[first[r]] = now + start_delay[r]
+            finish[first[r]] = now + start_delay[r]
             stack[top] = r
             top += 1
         for u in range(first[r], limit[r]):
@@ -85,13 +87,13 @@ def predict_finish(
                 continue
             if pend[u] > 1:
                 break
-            f = max(t, ready[u]) + duration[u]
+            f = max(t, finish[u]) + duration[u]
             finish[u] = f
             done += 1
             stop = live_ptr[u + 1] if u + 1 < end else live_end[r]
             for k in range(live_ptr[u], stop):
                 w = live[k]
-                ready[w] = max(ready[w], f)
+                finish[w] = max(finish[w], f)
                 pend[w] -= 1
                 if pend[w] == 1 and pos[robot_of[w]] == w:
                     stack[top] = robot_of[w]  # it was stopped there: take it up again
@@ -103,10 +105,9 @@ def predict_finish(
     for r in range(n):
         last = limit[r] - 1
         total += finish[last] if last >= first[r] and pend[last] > 0 else now
-    for r in range(n):  # restore the scratch arrays
+    for r in range(n):  # restore the scratch array
         for u in range(first[r], limit[r]):
             pend[u] = 0
-            ready[u] = 0.0
     return np.inf if done < size else total
 
 

@@ -210,7 +210,7 @@ class STPGExecutor(BTPGExecutor):
         if tr.orders.num_pairs:
             tr.closes_cycle(0, tr.edge_flags())
             tr.group_closes_cycle(np.zeros(1, dtype=np.int64), tr.edge_flags())
-            tr.group_of(0, 1)  # sorts the pairs by robots once
+            tr.flippable_groups(np.zeros(1, dtype=np.int64), np.ones(1, dtype=np.int64), 1)
 
     def reset(self, seed: Seed | None = None, *, adg: ActionGraph | None = None) -> None:
         """As :meth:`ADGExecutor.reset`; also forgets observed delays and flips."""
