@@ -34,6 +34,8 @@ class WindowPrediction:
     Attributes:
         horizon: actions per robot the predictions look ahead (a receding horizon).
         last_touched: the actions the last :meth:`raise_prediction` moved, int ``[k]``.
+        last_gainers: the pairs with a gain in the last :meth:`flip_gains`, int ``[k]``
+            ascending.
     """
 
     def _init_prediction(self, num_robots: int) -> None:
@@ -42,6 +44,7 @@ class WindowPrediction:
         self.horizon = HORIZON
         self._touched = np.empty(0, dtype=np.int64)
         self.last_touched = self._touched
+        self.last_gainers = np.zeros(0, dtype=np.int64)
         self._succ_robot = self._robot_of[self._succ].astype(np.int32)  # [E]
         per_action = (np.zeros(a, dtype=np.int32), np.zeros(a, dtype=np.int32))
         per_robot = (np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n, dtype=np.int64))
@@ -105,10 +108,12 @@ class WindowPrediction:
         duration: np.ndarray,
         finish: np.ndarray,
         edge_on: np.ndarray | None = None,
+        out: np.ndarray | None = None,
     ) -> np.ndarray:
         """Local predicted gain (s) of flipping each pair; ``-inf`` where none.
 
         See :func:`~mapf_gym.adg.reorder_kernels.pair_gains` (pairs inside the window).
+        The pairs with a gain are :attr:`last_gainers` afterwards.
 
         Args:
             now: current time, s.
@@ -116,15 +121,18 @@ class WindowPrediction:
             duration: as for :meth:`predict`.
             finish: the predicted finish times :meth:`predict` wrote.
             edge_on: the flags the prediction used (default: the tracker's).
+            out: optional float ``[P]`` array to write the gains into (returned).
         """
         o = self.orders
         on = self._edge_on if edge_on is None else edge_on
+        gains = np.empty(len(self._pair_state)) if out is None else out
         graph = (o.pair_arrive, o.pair_depart, o.pair_edge, on, o.edge_src)
         state = (o.in_ptr, o.in_pos, self._delivered, self._front, self._robot_of)
-        window = (self._next, self.window_end(), self._gate)
-        return _reorder_kernels().pair_gains(
+        window = (self._next, self.window_end(), self._gate, gains)
+        self.last_gainers = _reorder_kernels().pair_gains(
             float(now), start_delay, duration, finish, self._pair_state, *graph, *state, *window
         )
+        return gains
 
     def raise_prediction(
         self,

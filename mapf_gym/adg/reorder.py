@@ -50,17 +50,19 @@ class Buffers:
         finish: float ``[A]``: predicted finish times, s.
         work: float ``[A]``: the search's working copy of them, s.
         flags: bool ``[E]``: the dependency flags predicted with.
+        gains: float ``[P]``: the pairs' local gains, s.
     """
 
     finish: np.ndarray
     work: np.ndarray
     flags: np.ndarray
+    gains: np.ndarray
 
     @classmethod
     def of(cls, tr: PassingTracker) -> Buffers:
         """Buffers sized for the tracker's graph."""
-        a, e = len(tr.delivered), len(tr.orders.type2_dst)
-        return cls(np.zeros(a), np.zeros(a), np.zeros(e, dtype=bool))
+        a, e, p = len(tr.delivered), len(tr.orders.type2_dst), len(tr.pair_state)
+        return cls(np.zeros(a), np.zeros(a), np.zeros(e, dtype=bool), np.zeros(p))
 
 
 @dataclass(frozen=True)
@@ -145,6 +147,7 @@ class _Root:
     finish: np.ndarray  # float [A], s
     value: float  # s
     gains: np.ndarray  # float [P], s
+    waiting: np.ndarray  # int [k]: the pairs with a gain, ascending
 
 
 def _root(tr: PassingTracker, fc: Forecast) -> _Root:
@@ -152,8 +155,9 @@ def _root(tr: PassingTracker, fc: Forecast) -> _Root:
     flags = tr.prediction_flags(None if buf is None else buf.flags)
     finish = np.empty(len(fc.duration)) if buf is None else buf.finish
     value = _predict(tr, fc, flags, finish)
-    gains = tr.flip_gains(fc.now, fc.start_delay, fc.duration, finish, edge_on=flags)
-    return _Root(flags, finish, value, gains)
+    out = None if buf is None else buf.gains
+    gains = tr.flip_gains(fc.now, fc.start_delay, fc.duration, finish, edge_on=flags, out=out)
+    return _Root(flags, finish, value, gains, tr.last_gainers)
 
 
 def greedy_orders(
@@ -174,7 +178,7 @@ def greedy_orders(
     """
     root = _root(tr, fc) if root is None else root
     base, gains = root.value, root.gains
-    worth = np.flatnonzero(gains > min_gain)
+    worth = root.waiting[gains[root.waiting] > min_gain]  # ascending ids
     order = worth[np.argsort(-gains[worth], kind="stable")[:max_flips]]  # ties: lower id first
     picked = [np.array([p]) for p in order.tolist()]
     tried = _acyclic_prefix(tr, picked)
@@ -186,16 +190,20 @@ def greedy_orders(
     return Reordering([], base, base)
 
 
-def candidate_groups(tr: PassingTracker, gains: np.ndarray, limit: int) -> list[np.ndarray]:
+def candidate_groups(
+    tr: PassingTracker, gains: np.ndarray, limit: int, waiting: np.ndarray | None = None
+) -> list[np.ndarray]:
     """The groups worth deciding: those where a second robot waits, best local gain first.
 
-    ``gains`` are :meth:`~PassingTracker.flip_gains` (finite where the second robot waits).
+    ``gains`` are :meth:`~PassingTracker.flip_gains` (finite where the second robot waits);
+    ``waiting``, if given, the pairs where they are finite (ascending).
 
     A group is every unsettled fixed pair with the same first and second robot. Of the
     ``limit`` best, those that flip without a cycle on their own are returned (a check
     scanning more than :data:`CHECK_BUDGET` actions counts as a cycle).
     """
-    waiting = np.flatnonzero(np.isfinite(gains))
+    if waiting is None:
+        waiting = np.flatnonzero(np.isfinite(gains))
     if len(waiting) == 0 or limit == 0:
         return []
     keys, inverse = np.unique(_group_key(tr, waiting), return_inverse=True)
@@ -332,7 +340,7 @@ def search_orders(
     """
     root = _root(tr, fc)
     greedy = greedy_orders(tr, fc, max_flips, min_gain, root)
-    groups = candidate_groups(tr, root.gains, max_groups)
+    groups = candidate_groups(tr, root.gains, max_groups, root.waiting)
     if not groups:
         return greedy
     search = _Search(tr, fc, groups, root)

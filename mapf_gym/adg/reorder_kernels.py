@@ -114,7 +114,7 @@ def predict_finish(
 @njit(cache=True)
 def pair_gains(
     now, start_delay, duration, finish, state, pair_arrive, pair_depart, pair_edge, edge_on,
-    edge_src, in_ptr, in_pos, delivered, front, robot_of, first, limit, gate,
+    edge_src, in_ptr, in_pos, delivered, front, robot_of, first, limit, gate, gains,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Predicted gain (s) of reversing each fixed, unsettled pair; ``-inf`` for the others.
 
@@ -127,8 +127,14 @@ def pair_gains(
     count (``gate``: the pair whose arrival each action is, or -1); as in the prediction,
     dependencies from beyond the window are ignored. The window is scanned robot by robot
     (the pairs' second arrivals), so that a pair without a wait costs a few reads.
+
+    Returns:
+        The ids of the pairs with a gain, ascending; ``gains`` (float ``[P]``, s) receives
+        the gains.
     """
-    gains = np.full(len(state), -np.inf)
+    gains[:] = -np.inf
+    found = np.empty(64, dtype=np.int64)
+    m = 0
     for r in range(len(first)):
         for a_s in range(first[r], limit[r]):
             if delivered[a_s]:
@@ -164,7 +170,11 @@ def pair_gains(
             start_f = finish[a_f] - duration[a_f]
             visit = finish[d_s] - start_s
             gains[p] = wait - max(0.0, ready + visit - start_f)
-    return gains
+            if m == len(found):
+                found = np.concatenate((found, np.empty(m, dtype=np.int64)))
+            found[m] = p
+            m += 1
+    return np.sort(found[:m])
 
 
 @njit(cache=True)
