@@ -45,6 +45,7 @@ class WindowPrediction:
         self._touched = np.empty(0, dtype=np.int64)
         self.last_touched = self._touched
         self.last_gainers = np.zeros(0, dtype=np.int64)
+        self._waited = np.zeros(a, dtype=np.int64)
         self._succ_robot = self._robot_of[self._succ].astype(np.int32)  # [E]
         per_action = (np.zeros(a, dtype=np.int32), np.zeros(a, dtype=np.int32))
         per_robot = (np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n, dtype=np.int64))
@@ -72,6 +73,7 @@ class WindowPrediction:
         duration: np.ndarray,
         edge_on: np.ndarray | None = None,
         finish: np.ndarray | None = None,
+        gains: np.ndarray | None = None,
     ) -> float:
         """Predicted sum of the robots' finish times (s) within the receding horizon.
 
@@ -83,18 +85,23 @@ class WindowPrediction:
             duration: float ``[A]``: each action's expected duration, s.
             edge_on: dependency flags to predict with (default: the tracker's).
             finish: optional float ``[A]`` receiving each action's predicted finish, s.
+            gains: optional float ``[P]`` receiving :meth:`flip_gains` of this prediction
+                (computed from the arrivals it saw wait, not from a scan of the window).
 
         Returns:
             The sum, or ``inf`` if the flags have a cycle.
         """
         out = np.empty(self._total) if finish is None else finish
         on = self._edge_on if edge_on is None else edge_on
-        args = (self._delivered, self._robot_of, self._next, self.window_end())
-        scratch = self._predict_scratch
-        total = _reorder_kernels().predict_finish(
-            float(now), start_delay, duration, *args, self._out_ptr, self._succ, self._succ_robot,
-            on, out, *scratch,
+        limit = self.window_end()
+        args = (self._delivered, self._robot_of, self._next, limit, self._out_ptr, self._succ)
+        waited = self._waited
+        total, count = _reorder_kernels().predict_finish(
+            float(now), start_delay, duration, *args, self._succ_robot, on, self._gate, out,
+            waited, *self._predict_scratch,
         )  # fmt: skip
+        if gains is not None:
+            self._gains(now, start_delay, duration, out, on, gains, waited[:count])
         return float(total)
 
     def window_end(self) -> np.ndarray:
@@ -123,16 +130,20 @@ class WindowPrediction:
             edge_on: the flags the prediction used (default: the tracker's).
             out: optional float ``[P]`` array to write the gains into (returned).
         """
-        o = self.orders
         on = self._edge_on if edge_on is None else edge_on
         gains = np.empty(len(self._pair_state)) if out is None else out
+        self._gains(now, start_delay, duration, finish, on, gains, np.full(1, -1))
+        return gains
+
+    def _gains(self, now, start_delay, duration, finish, on, gains, waited) -> None:
+        """:func:`~mapf_gym.adg.reorder_kernels.pair_gains` into ``gains``."""
+        o = self.orders
         graph = (o.pair_arrive, o.pair_depart, o.pair_edge, on, o.edge_src)
         state = (o.in_ptr, o.in_pos, self._delivered, self._front, self._robot_of)
-        window = (self._next, self.window_end(), self._gate, gains)
+        window = (self._next, self.window_end(), self._gate, gains, waited)
         self.last_gainers = _reorder_kernels().pair_gains(
             float(now), start_delay, duration, finish, self._pair_state, *graph, *state, *window
         )
-        return gains
 
     def raise_prediction(
         self,

@@ -154,9 +154,8 @@ def _root(tr: PassingTracker, fc: Forecast) -> _Root:
     buf = fc.buffers
     flags = tr.prediction_flags(None if buf is None else buf.flags)
     finish = np.empty(len(fc.duration)) if buf is None else buf.finish
-    value = _predict(tr, fc, flags, finish)
-    out = None if buf is None else buf.gains
-    gains = tr.flip_gains(fc.now, fc.start_delay, fc.duration, finish, edge_on=flags, out=out)
+    gains = np.empty(len(tr.pair_state)) if buf is None else buf.gains
+    value = tr.predict(fc.now, fc.start_delay, fc.duration, flags, finish, gains)
     return _Root(flags, finish, value, gains, tr.last_gainers)
 
 

@@ -20,7 +20,7 @@ from mapf_gym.adg.passing_kernels import reaches
 @njit(cache=True)
 def predict_finish(
     now, start_delay, duration, delivered, robot_of, first, limit, succ_ptr, succ, succ_robot,
-    edge_on, finish, pend, live_ptr, pos, chain, live_end, stack, live,
+    edge_on, gate, finish, waited, pend, live_ptr, pos, chain, live_end, stack, live,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Predicted finish time of the actions in a receding window (longest paths).
 
@@ -41,11 +41,14 @@ def predict_finish(
     return (only the window's entries are touched, so a call costs O(window), not O(A));
     ``pos`` (int), ``chain`` (float), ``live_end`` (int) are ``[N]``, ``stack`` int
     ``[N + A]`` and ``live`` int ``[E]``, any contents. With a cycle, the finish times of
-    the actions on or after it are left unspecified.
+    the actions on or after it are left unspecified. ``waited`` (int ``[A]``) receives the
+    pairs' arrivals (``gate``) that start later than their robot's previous action ends
+    (or than the robot can start), for :func:`pair_gains`.
 
     Returns:
-        Sum over robots of the predicted finish of their window's last action (s; ``now``
-        for robots without one), or ``inf`` when the dependencies that are on have a cycle.
+        (sum over robots of the predicted finish of their window's last action, s, ``now``
+        for robots without one, or ``inf`` when the dependencies that are on have a cycle;
+        the number of entries of ``waited``).
     """
     n = len(first)
     size = 0
@@ -75,7 +78,7 @@ def predict_finish(
                     live[m] = w
                     m += 1
         live_end[r] = m
-    done = 0
+    done = num_waited = 0
     while top > 0:
         top -= 1
         r = stack[top]
@@ -90,6 +93,9 @@ def predict_finish(
             f = max(t, finish[u]) + duration[u]
             finish[u] = f
             done += 1
+            if gate[u] >= 0 and f - duration[u] > (t if t > -np.inf else now + start_delay[r]):
+                waited[num_waited] = u
+                num_waited += 1
             stop = live_ptr[u + 1] if u + 1 < end else live_end[r]
             for k in range(live_ptr[u], stop):
                 w = live[k]
@@ -108,13 +114,13 @@ def predict_finish(
     for r in range(n):  # restore the scratch array
         for u in range(first[r], limit[r]):
             pend[u] = 0
-    return np.inf if done < size else total
+    return (np.inf if done < size else total), num_waited
 
 
 @njit(cache=True)
 def pair_gains(
     now, start_delay, duration, finish, state, pair_arrive, pair_depart, pair_edge, edge_on,
-    edge_src, in_ptr, in_pos, delivered, front, robot_of, first, limit, gate, gains,
+    edge_src, in_ptr, in_pos, delivered, front, robot_of, first, limit, gate, gains, waited,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Predicted gain (s) of reversing each fixed, unsettled pair; ``-inf`` for the others.
 
@@ -125,8 +131,9 @@ def pair_gains(
     local estimate that the caller checks against the whole prediction. Only pairs whose
     four actions lie inside the prediction window ``first[r]:limit[r]`` of their robot
     count (``gate``: the pair whose arrival each action is, or -1); as in the prediction,
-    dependencies from beyond the window are ignored. The window is scanned robot by robot
-    (the pairs' second arrivals), so that a pair without a wait costs a few reads.
+    dependencies from beyond the window are ignored. The second arrivals examined are
+    ``waited`` (int ``[k]``: the pair arrivals :func:`predict_finish` saw wait), or every
+    action of the window, robot by robot, when ``waited`` holds -1 alone.
 
     Returns:
         The ids of the pairs with a gain, ascending; ``gains`` (float ``[P]``, s) receives
@@ -135,46 +142,66 @@ def pair_gains(
     gains[:] = -np.inf
     found = np.empty(64, dtype=np.int64)
     m = 0
-    for r in range(len(first)):
-        for a_s in range(first[r], limit[r]):
-            if delivered[a_s]:
+    scan = len(waited) == 1 and waited[0] < 0
+    for r in range(len(first) if scan else 1):
+        lo, hi = (first[r], limit[r]) if scan else (0, len(waited))
+        for i in range(lo, hi):
+            a_s = i if scan else waited[i]
+            g = _gain_at(
+                a_s, robot_of[a_s], now, start_delay, duration, finish, state, pair_arrive,
+                pair_depart, pair_edge, edge_on, edge_src, in_ptr, in_pos, delivered, front,
+                robot_of, first, limit, gate,
+            )  # fmt: skip
+            if g[1] < 0:
                 continue
-            ready = now + start_delay[r]  # without the pair: after the robot's previous action
-            if a_s > first[r] and not delivered[a_s - 1]:
-                ready = finish[a_s - 1]
-            start_s = finish[a_s] - duration[a_s]
-            if start_s <= ready:
-                continue  # no wait: the other dependencies only make it ready later
-            p = gate[a_s]
-            if p < 0 or state[p] > 1:
-                continue  # not a pair's arrival, or its pair is open
-            f = state[p]
-            s = 1 - f
-            if pair_arrive[p, s] != a_s:
-                continue  # the first robot's arrival
-            a_f, d_s = pair_arrive[p, f], pair_depart[p, s]
-            if a_f < front[robot_of[a_f]] or delivered[a_f]:
-                continue  # settled: the first robot is released into the location
-            if pair_depart[p, f] >= limit[robot_of[a_f]] or d_s >= limit[r]:
-                continue  # beyond the prediction window
-            for k in range(in_ptr[a_s], in_ptr[a_s + 1]):
-                e = in_pos[k]
-                u = edge_src[e]
-                if e == pair_edge[p, f] or not edge_on[e] or delivered[u]:
-                    continue
-                if u < limit[robot_of[u]]:
-                    ready = max(ready, finish[u])
-            wait = start_s - ready
-            if wait <= 0.0:
-                continue
-            start_f = finish[a_f] - duration[a_f]
-            visit = finish[d_s] - start_s
-            gains[p] = wait - max(0.0, ready + visit - start_f)
+            gains[g[1]] = g[0]
             if m == len(found):
                 found = np.concatenate((found, np.empty(m, dtype=np.int64)))
-            found[m] = p
+            found[m] = g[1]
             m += 1
     return np.sort(found[:m])
+
+
+@njit(cache=True, inline="always")
+def _gain_at(
+    a_s, r, now, start_delay, duration, finish, state, pair_arrive, pair_depart, pair_edge,
+    edge_on, edge_src, in_ptr, in_pos, delivered, front, robot_of, first, limit, gate,
+):  # fmt: skip  # pragma: no cover - compiled
+    """(gain, pair) of :func:`pair_gains` with ``a_s`` as the second arrival, else (0, -1)."""
+    none = (0.0, -1)
+    if delivered[a_s]:
+        return none
+    ready = now + start_delay[r]  # without the pair: after the robot's previous action
+    if a_s > first[r] and not delivered[a_s - 1]:
+        ready = finish[a_s - 1]
+    start_s = finish[a_s] - duration[a_s]
+    if start_s <= ready:
+        return none  # no wait: the other dependencies only make it ready later
+    p = gate[a_s]
+    if p < 0 or state[p] > 1:
+        return none  # not a pair's arrival, or its pair is open
+    f = state[p]
+    s = 1 - f
+    if pair_arrive[p, s] != a_s:
+        return none  # the first robot's arrival
+    a_f, d_s = pair_arrive[p, f], pair_depart[p, s]
+    if a_f < front[robot_of[a_f]] or delivered[a_f]:
+        return none  # settled: the first robot is released into the location
+    if pair_depart[p, f] >= limit[robot_of[a_f]] or d_s >= limit[r]:
+        return none  # beyond the prediction window
+    for k in range(in_ptr[a_s], in_ptr[a_s + 1]):
+        e = in_pos[k]
+        u = edge_src[e]
+        if e == pair_edge[p, f] or not edge_on[e] or delivered[u]:
+            continue
+        if u < limit[robot_of[u]]:
+            ready = max(ready, finish[u])
+    wait = start_s - ready
+    if wait <= 0.0:
+        return none
+    start_f = finish[a_f] - duration[a_f]
+    visit = finish[d_s] - start_s
+    return wait - max(0.0, ready + visit - start_f), p
 
 
 @njit(cache=True)
