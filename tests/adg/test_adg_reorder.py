@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import graphlib
 import itertools
 
 import networkx as nx
@@ -12,7 +13,13 @@ from hypothesis import strategies as st
 
 from mapf_gym.adg import PairState, build_adg
 from mapf_gym.adg.features import nominal_durations
-from mapf_gym.adg.reorder import Forecast, candidate_groups, greedy_orders, search_orders
+from mapf_gym.adg.reorder import (
+    Buffers,
+    Forecast,
+    candidate_groups,
+    greedy_orders,
+    search_orders,
+)
 from mapf_gym.robot import RobotModel
 
 
@@ -179,3 +186,110 @@ def test_incremental_prediction_equals_a_full_one(small, seed):
     np.testing.assert_allclose(finish[window], expect[window])
     finish[tr.last_touched] = base[tr.last_touched]
     assert finish.tobytes() == base.tobytes()
+
+
+def _with_holes(adg, tr, rng):
+    """Deliver some released actions ahead of their robot's next one (as latency does)."""
+    nxt = adg.offsets[:-1] + tr.next_action
+    ahead = np.flatnonzero(tr.frontier > tr.next_action + 1)
+    picks = ahead[rng.random(len(ahead)) < 0.5]
+    if len(picks):
+        tr.deliver(nxt[picks] + 1)
+
+
+def _reference(adg, tr, now, delay, duration, flags):
+    """Window finish times and their sum by a topological sort in Python (None: a cycle)."""
+    o, robot = tr.orders, adg.robot
+    first, limit = adg.offsets[:-1] + tr.next_action, tr.window_end()
+    inside = {u for a, b in zip(first, limit) for u in range(a, b) if not tr.delivered[u]}
+    preds = {u: [u - 1] if u - 1 in inside and u > first[robot[u]] else [] for u in inside}
+    for u in inside:
+        edges = o.in_pos[o.in_ptr[u] : o.in_ptr[u + 1]]
+        preds[u] += [int(o.edge_src[e]) for e in edges if flags[e] and o.edge_src[e] in inside]
+    try:
+        order = list(graphlib.TopologicalSorter(preds).static_order())
+    except graphlib.CycleError:
+        return None, np.inf
+    fin = {}
+    for u in order:
+        start = now + delay[robot[u]] if u == first[robot[u]] else now
+        fin[u] = max([start] + [fin[p] for p in preds[u]]) + duration[u]
+    ends = [b - 1 for b in limit]
+    return fin, sum(fin[e] if e in inside and e >= a else now for a, e in zip(first, ends))
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_prediction_equals_a_reference_and_its_gains_a_window_scan(small, seed):
+    """The compiled prediction (chain walks) is exact, holes and cycles included; the gains
+    it derives equal a scan of the window and ignore finish times beyond it."""
+    adg, orders, duration = small
+    rng = np.random.default_rng(seed)
+    tr, delay = _midway(adg, orders, seed, rounds=5 + 3 * seed)
+    _with_holes(adg, tr, rng)
+    flags = tr.prediction_flags()
+    if seed % 2:  # random directions on: cycles are possible
+        flags[orders.pair_edge[rng.random(orders.num_pairs) < 0.2].ravel()] = True
+    finish, gains = np.full(len(duration), np.nan), np.full(orders.num_pairs, 7.0)
+    total = tr.predict(2.0, delay, duration, edge_on=flags, finish=finish, gains=gains)
+    fin, expect = _reference(adg, tr, 2.0, delay, duration, flags)
+    if fin is None:
+        assert total == np.inf
+        return
+    assert total == pytest.approx(expect)
+    window = np.array(sorted(fin))
+    assert finish[window].tolist() == [fin[u] for u in window.tolist()]
+    scan = tr.flip_gains(2.0, delay, duration, finish, edge_on=flags)
+    assert gains.tobytes() == scan.tobytes()
+    assert tr.last_gainers.tolist() == np.flatnonzero(np.isfinite(scan)).tolist()
+    stale = finish.copy()
+    outside = np.ones(len(duration), dtype=bool)
+    outside[window] = False
+    stale[outside] = rng.uniform(-1e3, 1e3, int(outside.sum()))
+    assert tr.flip_gains(2.0, delay, duration, stale, edge_on=flags).tobytes() == scan.tobytes()
+
+
+def test_group_checks_in_one_call_equal_checks_one_by_one(small):
+    """Group cycle checks flip the flags in place and restore them; the candidate kernel
+    returns exactly the groups that pass, in order."""
+    adg, orders, _ = small
+    for seed in range(6):
+        tr, _ = _midway(adg, orders, seed, rounds=10)
+        rng = np.random.default_rng(seed)
+        pool = np.flatnonzero(tr.switchable(in_window=False))
+        r = orders.robot[orders.pair_arrive[pool]]
+        first = np.where(tr.pair_state[pool] == PairState.FORWARD, r[:, 0], r[:, 1])
+        second = r[:, 0] + r[:, 1] - first
+        picks = rng.permutation(len(pool))[:15]
+        flags, before = tr.edge_flags(), tr.edge_flags()
+        expect = []
+        for i in picks.tolist():
+            group = tr.group_of(int(first[i]), int(second[i]))
+            trial = flags.copy()
+            state = tr.pair_state[group].astype(np.int64)
+            trial[orders.pair_edge[group, state]] = False
+            trial[orders.pair_edge[group, 1 - state]] = True
+            back = orders.planned_time[orders.pair_depart[group[state == 0], 1]]
+            bound = float(back.max()) if len(back) else -np.inf
+            one_by_one = any(tr.closes_cycle(int(p), trial, bound, 2000) for p in group)
+            assert tr.group_closes_cycle(group, flags, budget=2000) == one_by_one
+            assert flags.tobytes() == before.tobytes()
+            if not one_by_one:
+                expect.append(group.tolist())
+        got = tr.flippable_groups(first[picks], second[picks], 100, 2000)
+        assert [g.tolist() for g in got] == expect
+        assert [g.tolist() for g in tr.flippable_groups(first[picks], second[picks], 2, 2000)] == (
+            expect[:2]
+        )
+
+
+def test_round_buffers_change_nothing(small):
+    """A search predicting into reused buffers returns what one allocating does."""
+    adg, orders, duration = small
+    buffers = None
+    for seed in range(12):
+        tr, delay = _midway(adg, orders, seed, rounds=10 + seed)
+        buffers = Buffers.of(tr) if buffers is None else buffers
+        plain = search_orders(tr, Forecast(0.5, delay, duration))
+        reused = search_orders(tr, Forecast(0.5, delay, duration, buffers))
+        assert plain.objective == reused.objective and plain.nodes == reused.nodes
+        assert [g.tolist() for g in plain.groups] == [g.tolist() for g in reused.groups]

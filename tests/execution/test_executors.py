@@ -102,6 +102,28 @@ def test_stpg_reoptimises_under_delays_and_never_without(plans, instance):
             assert ex.num_nodes == 0  # the greedy pass runs no search
 
 
+def test_stop_clocks_kernel_equals_the_array_expression():
+    """The compiled delay detection matches the array operations it replaced."""
+    from mapf_gym.execution.stpg_kernels import observe_stops
+
+    rng = np.random.default_rng(3)
+    n, dt, detect, rest = 200, 0.1, 1.0, 0.01
+    stopped = np.where(rng.random(n) < 0.5, rng.choice([0.85, 0.9, 0.95, 1.2], n), 0.0)
+    for _ in range(20):
+        v = np.where(rng.random(n) < 0.7, 0.0, rng.normal(0, 0.05, n))
+        w = np.where(rng.random(n) < 0.8, 0.0, rng.normal(0, 0.01, n))
+        finished, held = rng.random(n) < 0.1, rng.random(n) < 0.1
+        cur, known = rng.integers(0, 5, n), rng.integers(0, 5, n)
+        busy = ~finished & (cur < known) & ~held
+        still = (np.abs(v) <= rest) & (np.abs(w) < 1e-3)
+        expect = np.where(busy & still, stopped + dt, 0.0)
+        seen = bool(np.any((expect >= detect) & (stopped < detect)))
+        got = stopped.copy()
+        assert observe_stops(v, w, rest, finished, cur, known, held, got, dt, detect) == seen
+        assert got.tobytes() == expect.tobytes()
+        stopped = expect
+
+
 def test_stpg_options_are_checked(plans, instance):
     for bad, match in (({"search": "nope"}, "search must be one of"), ({"hold": -1}, "hold")):
         with pytest.raises(ConfigError, match=match):
