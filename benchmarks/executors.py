@@ -7,7 +7,8 @@ each ``--rates`` value (per second, ``--duration`` s stops), and the heaviest ra
 ``CommunicationLatency(--latency, jitter = latency / 2)``. Printed: mean AET per executor
 and the change of ``btpg`` / ``stpg`` against ``adg`` in the same run (negative = faster).
 Then the wall time per control step at ``--step-robots`` robots (warehouse), each
-executor against ``adg`` measured in the same run, after building its graph.
+executor against ``adg`` measured in the same run, after building its graph; also the
+process CPU time per step (less sensitive than the wall time to other jobs on the machine).
 
 Bounded by default (100 robots, 2 seeds, two rates): a few minutes on 2 cores. The issue's
 full grid is ``--robots 100 400 --seeds 5 --rates 0.005 0.02 0.05``. On a shared machine the
@@ -136,20 +137,24 @@ def step_cost(args: argparse.Namespace) -> None:
         f"{int(orders.bidirectional.sum())} bidirectional)"
     )
     unc = RandomDelay(max(args.rates), args.duration)
-    times = {}
+    times, cpus = {}, {}  # wall and process CPU time per step, s
     for e in EXECUTORS:
         ex = make_executor(plan, inst, uncertainty=unc, seed=0, adg=adg, executor=e)
         ex.warm_up()  # compile every kernel first
         for _ in range(5):
             ex.step()
         ex.reset(seed=0)
-        begin = time.perf_counter()
+        begin, cpu = time.perf_counter(), time.process_time()
         for _ in range(args.steps):
             if ex.step():
                 break
         times[e] = (time.perf_counter() - begin) / args.steps
+        cpus[e] = (time.process_time() - cpu) / args.steps
     for e in EXECUTORS:
-        print(f"{e}: {1e3 * times[e]:.2f} ms per control step ({times[e] / times['adg']:.2f}x adg)")
+        print(
+            f"{e}: {1e3 * times[e]:.2f} ms per control step ({times[e] / times['adg']:.2f}x adg); "
+            f"CPU {1e3 * cpus[e]:.2f} ms ({cpus[e] / cpus['adg']:.2f}x)"
+        )
 
 
 def main() -> None:
