@@ -32,20 +32,20 @@ import math
 
 import numpy as np
 import pymunk
-import pymunk.batch as pb
 
 from mapf_gym.errors import ConfigError, ExecutionError
 from mapf_gym.maps.grid import GridMap
 from mapf_gym.robot import RobotModel
 from mapf_gym.seeding import np_random
 from mapf_gym.sim import kernels
+from mapf_gym.sim.bodies import BodyBatch
 from mapf_gym.sim.contacts import ContactBlocker, ContactTracker, build_space
+from mapf_gym.sim.placement import check_placement
+from mapf_gym.sim.pushes import Pushes
 from mapf_gym.sim.separation import NeighbourList
 from mapf_gym.sim.uncertainty import Uncertainty
 from mapf_gym.sim.walls import blocked_rectangles, border_rectangles
 
-_SET_FIELDS = pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VELOCITY
-_GET_FIELDS = pb.BodyFields.ANGLE | pb.BodyFields.POSITION
 _NO_CEILING = np.zeros(0)
 
 
@@ -131,14 +131,7 @@ class World:
                 dw if math.isfinite(dw) else 1e300,
             ]
         )
-        set_layout = pb.get_body_layout(_SET_FIELDS)
-        get_layout = pb.get_body_layout(_GET_FIELDS)
-        self._set_stride = set_layout.float_stride
-        self._set_vel = set_layout[pb.BodyFields.VELOCITY][0]
-        self._set_ang = set_layout[pb.BodyFields.ANGULAR_VELOCITY][0]
-        self._get_stride = get_layout.float_stride
-        self._get_ang = get_layout[pb.BodyFields.ANGLE][0]
-        self._get_pos = get_layout[pb.BodyFields.POSITION][0]
+        self._bodies = BodyBatch()
         self.space: pymunk.Space | None = None
         self._n = 0
 
@@ -191,7 +184,7 @@ class World:
                 f"positions must be [N, 2] and angles [N]; got {np.shape(positions)} and "
                 f"{np.shape(angles)}"
             )
-        self._check_placement(pos, ang)
+        check_placement(self.grid, self.robot.cell_size, pos, ang)
         if self.uncertainty is not None:
             if seed is None:
                 raise ConfigError("World.reset needs a seed when an uncertainty model is set")
@@ -206,49 +199,20 @@ class World:
         self._prev_pos = self._pos
         self._v = np.zeros(n)
         self._w = np.zeros(n)
-        self._dist_v = np.zeros((n, 2))
-        self._dist_w = np.zeros(n)
-        self._has_dist = False
+        self._pushes = Pushes(n)
         self._trig = np.full((n, 3), np.nan)  # (angle, cos, sin) cache of the motion direction
         for a in (self._pos, self._ang, self._v, self._w):
             a.setflags(write=False)
         self._neighbours.reset(n)
         self._min_sep = self._neighbours.rebuild(self._pos)
 
-    def _check_placement(self, pos: np.ndarray, ang: np.ndarray) -> None:
-        """Raise ConfigError naming the first robot placed badly."""
-        bad = ~(np.isfinite(pos).all(axis=1) & np.isfinite(ang))
-        if bad.any():
-            raise ConfigError(f"robot {int(np.argmax(bad))}: non-finite position or angle")
-        cells = np.floor(pos / self.robot.cell_size).astype(np.int64)
-        g = self.grid
-        inside = (cells[:, 0] >= 0) & (cells[:, 0] < g.width)
-        inside &= (cells[:, 1] >= 0) & (cells[:, 1] < g.height)
-        ok = inside.copy()
-        ok[inside] = g.free[cells[inside, 1], cells[inside, 0]]
-        if not ok.all():
-            i = int(np.argmin(ok))
-            raise ConfigError(
-                f"robot {i}: position {pos[i].tolist()} m is not in a free cell of the map"
-            )
-
     def _build_space(self, pos: np.ndarray, ang: np.ndarray) -> None:
         """A fresh pymunk space, contact callbacks and the batch buffers."""
         self.space, bodies = build_space(self._walls, self.robot, pos, ang)
         self._cs = ContactTracker(len(pos))
         self._cs.install(self.space)
-        buf = pb.Buffer()
-        pb.get_space_bodies(self.space, pb.BodyFields.BODY_ID, buf)
-        native = np.frombuffer(buf.int_buf(), dtype=np.uintp).copy()
-        row = {int(body_id): k for k, body_id in enumerate(native.tolist())}
-        self._order = np.array([row[b.id] for b in bodies], dtype=np.int64)
-        self._n_native = len(native)  # the robots plus the static body of the walls
-        self._blocker = ContactBlocker(native, self._order)
-        # one record per native body: the static wall body's record stays all zero
-        self._set_rec = np.zeros((self._n_native, self._set_stride))
-        self._set_buf = pb.Buffer()
-        self._set_buf.set_float_buf(self._set_rec.reshape(-1))
-        self._get_buf = pb.Buffer()
+        self._bodies.attach(self.space, bodies)
+        self._blocker = ContactBlocker(self._bodies.native, self._bodies.order)
 
     # ---- state -----------------------------------------------------------------------------
 
@@ -349,19 +313,7 @@ class World:
             velocity: ``[N, 2]`` m/s in world coordinates (any direction), or ``None``.
             angular_velocity: ``[N]`` rad/s, or ``None``.
         """
-        n = self._n
-        if velocity is not None:
-            vel = np.asarray(velocity, dtype=np.float64)
-            if vel.shape != (n, 2) or not np.isfinite(vel).all():
-                raise ConfigError(f"velocity offsets must be finite [{n}, 2], got {vel.shape}")
-            self._dist_v += vel
-            self._has_dist = True
-        if angular_velocity is not None:
-            w = np.asarray(angular_velocity, dtype=np.float64)
-            if w.shape != (n,) or not np.isfinite(w).all():
-                raise ConfigError(f"angular offsets must be finite [{n}], got {w.shape}")
-            self._dist_w += w
-            self._has_dist = True
+        self._pushes.add(velocity, angular_velocity)
 
     def step(
         self, v_cmd: np.ndarray, w_cmd: np.ndarray, *, v_ceiling: np.ndarray | None = None
@@ -404,17 +356,17 @@ class World:
             v_cmd, w_cmd = unc.apply(self.time, dt, v_cmd, w_cmd)
         v_out = np.empty(n)
         w_out = np.empty(n)
+        b, p = self._bodies, self._pushes
         bad = kernels.limit_and_pack(
-            v_cmd, w_cmd, self._v, self._w, self._ang, self._limits, self._dist_v, self._dist_w,
-            self._order, self._set_rec, self._set_vel, self._set_ang, v_out, w_out, self._trig,
-            ceil,
+            v_cmd, w_cmd, self._v, self._w, self._ang, self._limits, p.velocity, p.angular,
+            b.order, b.set_rec, b.set_vel, b.set_ang, v_out, w_out, self._trig, ceil,
         )  # fmt: skip
         if bad < 0 and unc is not None:
             d = unc.disturbance(self.time, dt, self._ang, v_out, w_out)
             if d is not None:
                 bad = kernels.add_motion_error(
-                    *_offsets(d, n), self._ang, v_out, w_out, dt, self._order, self._set_rec,
-                    self._set_vel, self._set_ang, self._trig, ceil,
+                    *_offsets(d, n), self._ang, v_out, w_out, dt, b.order, b.set_rec,
+                    b.set_vel, b.set_ang, self._trig, ceil,
                 )  # fmt: skip
         if bad >= 0:
             c = ceil[bad] if len(ceil) else None
@@ -423,13 +375,10 @@ class World:
                 f"{c!r} or disturbance at t={self.time:.3f} s"
             )
         if self._cs.touching > 0:
-            self._blocker(self.space, self._set_rec, self._set_vel)
-        if self._has_dist:
-            self._dist_v[:] = 0.0
-            self._dist_w[:] = 0.0
-            self._has_dist = False
+            self._blocker(self.space, b.set_rec, b.set_vel)
+        self._pushes.clear()
         space = self.space
-        pb.set_space_bodies(space, _SET_FIELDS, self._set_buf)
+        b.push(space)
         pdt = self.robot.physics_dt
         for k in range(self.robot.physics_substeps):
             self._cs.time = self.time + (k + 1) * pdt
@@ -441,16 +390,13 @@ class World:
     def _read_state(self, v_out: np.ndarray, w_out: np.ndarray) -> None:
         """Bulk-read the bodies into fresh read-only arrays and update the separation."""
         n = self._n
-        buf = self._get_buf
-        buf.clear()
-        pb.get_space_bodies(self.space, _GET_FIELDS, buf)
-        rec = np.frombuffer(buf.float_buf(), dtype=np.float64)
-        rec = rec.reshape(self._n_native, self._get_stride)
+        b = self._bodies
+        rec = b.pull(self.space)
         pos = np.empty((n, 2))
         ang = np.empty(n)
         nl = self._neighbours
         d = kernels.unpack_and_separation(
-            rec, self._order, self._get_ang, self._get_pos, pos, ang, nl.ref, nl.pairs, nl.count,
+            rec, b.order, b.get_ang, b.get_pos, pos, ang, nl.ref, nl.pairs, nl.count,
             nl.half_skin,
         )  # fmt: skip
         if d < 0.0:
