@@ -24,7 +24,7 @@ from mapf_gym.maps.benchmarks import (
     locate_map,
 )
 from mapf_gym.maps.fetch import URL_ENV, fetch_data
-from mapf_gym.maps.generators import is_generatable
+from mapf_gym.maps.generate import is_generatable
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

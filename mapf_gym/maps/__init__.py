@@ -12,9 +12,9 @@ from mapf_gym.maps.benchmarks import (
     load_map,
     locate_map,
 )
+from mapf_gym.maps.generate import generate_map
 from mapf_gym.maps.generators import (
     empty_map,
-    generate_map,
     maze_map,
     random_map,
     room_map,

@@ -9,7 +9,7 @@ found; any other layout is searched for the file name, up to :data:`SEARCH_DEPTH
 deep.
 
 When a benchmark map is missing, :func:`load_map` generates the map of the same family
-(see :mod:`mapf_gym.maps.generators`) and warns with :class:`GeneratedMapWarning`;
+(see :mod:`mapf_gym.maps.generate`) and warns with :class:`GeneratedMapWarning`;
 :func:`locate_map` tells callers beforehand whether that will happen.
 """
 
@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mapf_gym.errors import ConfigError, DataNotFoundError, MapFormatError, ScenarioFormatError
-from mapf_gym.maps.generators import generate_map, is_generatable, needs_seed
+from mapf_gym.maps.generate import generate_map, is_generatable, needs_seed
 from mapf_gym.maps.grid import GridMap
 from mapf_gym.maps.movingai import ScenarioEntry, read_map, read_scen
 from mapf_gym.textio import check_input_file

@@ -3,13 +3,10 @@ import pytest
 
 from mapf_gym.errors import ConfigError, DataNotFoundError
 from mapf_gym.maps import read_map
+from mapf_gym.maps.generate import generate_map, is_generatable, needs_seed, parse_map_name
 from mapf_gym.maps.generators import (
     empty_map,
-    generate_map,
-    is_generatable,
     maze_map,
-    needs_seed,
-    parse_map_name,
     random_map,
     room_map,
     warehouse_map,
