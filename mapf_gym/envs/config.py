@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
@@ -10,6 +9,7 @@ from typing import Any, Protocol, runtime_checkable
 
 from mapf_gym.errors import ConfigError
 from mapf_gym.maps.grid import GridMap
+from mapf_gym.numbers import check_int, check_non_negative
 from mapf_gym.robot import RobotModel
 from mapf_gym.seeding import check_seed
 from mapf_gym.sim.uncertainty import Uncertainty
@@ -29,19 +29,6 @@ class PlannerLike(Protocol):
         seed: int = ...,
     ) -> Any:  # fmt: skip
         """Plan ``instance``; returns a :class:`~mapf_gym.planners.PlanResult`."""
-
-
-def _positive_int(name: str, value: object) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise ConfigError(f"{name} must be an int >= 1, got {value!r}")
-    return value
-
-
-def _non_negative(name: str, value: object, *, finite: bool = True) -> float:
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and value >= 0
-    if not ok or (finite and not math.isfinite(value)):
-        raise ConfigError(f"{name} must be a finite number >= 0, got {value!r}")
-    return float(value)
 
 
 @dataclass(frozen=True)
@@ -81,16 +68,13 @@ class EnvConfig:
             raise ConfigError(f"map must be a name, a path or a GridMap, got {self.map!r}")
         if self.scen is not None and not isinstance(self.scen, (str, os.PathLike)):
             raise ConfigError(f"scen must be a name, a path or None, got {self.scen!r}")
-        _positive_int("num_robots", self.num_robots)
-        _positive_int("decision_steps", self.decision_steps)
-        _positive_int("neighbours", self.neighbours)
-        if isinstance(self.patch_radius, bool) or not isinstance(self.patch_radius, int):
-            raise ConfigError(f"patch_radius must be an int >= 0, got {self.patch_radius!r}")
-        if self.patch_radius < 0:
-            raise ConfigError(f"patch_radius must be an int >= 0, got {self.patch_radius!r}")
-        if not _non_negative("neighbour_radius", self.neighbour_radius) > 0:
+        check_int("num_robots", self.num_robots, low=1)
+        check_int("decision_steps", self.decision_steps, low=1)
+        check_int("neighbours", self.neighbours, low=1)
+        check_int("patch_radius", self.patch_radius)
+        if not check_non_negative("neighbour_radius", self.neighbour_radius) > 0:
             raise ConfigError("neighbour_radius must be > 0 cells, got 0")
-        _non_negative("contact_penalty", self.contact_penalty)
+        check_non_negative("contact_penalty", self.contact_penalty)
         self._check_choices()
         self._check_times()
         check_seed(self.map_seed, "map_seed", generator=False)
@@ -118,11 +102,11 @@ class EnvConfig:
                 raise ConfigError(f"{name} must be a bool, got {getattr(self, name)!r}")
 
     def _check_times(self) -> None:
-        if self.max_time is not None and not _non_negative("max_time", self.max_time) > 0:
+        if self.max_time is not None and not check_non_negative("max_time", self.max_time) > 0:
             raise ConfigError("max_time must be > 0 s")
-        if not _non_negative("stall_time", self.stall_time) > 0:
+        if not check_non_negative("stall_time", self.stall_time) > 0:
             raise ConfigError("stall_time must be > 0 s")
-        if not _non_negative("planner_time_limit", self.planner_time_limit) > 0:
+        if not check_non_negative("planner_time_limit", self.planner_time_limit) > 0:
             raise ConfigError("planner_time_limit must be > 0 s")
 
     @classmethod

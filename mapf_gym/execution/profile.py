@@ -28,7 +28,7 @@ from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 from mapf_gym.errors import ConfigError
-from mapf_gym.numbers import is_finite_number
+from mapf_gym.numbers import check_int, is_finite_number
 from mapf_gym.robot import RobotModel
 from mapf_gym.sim.control_law import IDEAL_LAW, TESTBED_LAW, ControlLaw
 
@@ -82,8 +82,7 @@ class Profile:
         if not isinstance(self.name, str) or not self.name:
             raise ConfigError(f"Profile.name must be a non-empty string, got {self.name!r}")
         steps = self.release_poll_steps
-        if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
-            raise ConfigError(f"Profile.release_poll_steps must be an int >= 0, got {steps!r}")
+        check_int("Profile.release_poll_steps", steps)
         for flag in ("confirm_at_rest", "merge_turns"):
             if not isinstance(getattr(self, flag), bool):
                 raise ConfigError(f"Profile.{flag} must be True or False")

@@ -31,7 +31,7 @@ import math
 from dataclasses import dataclass, fields
 
 from mapf_gym.errors import ConfigError
-from mapf_gym.numbers import is_finite_number
+from mapf_gym.numbers import check_non_negative
 
 _SMART_WHEEL_BASE = 0.14  # m, the ARGoS foot-bot's distance between its wheels
 _DEG = 180.0 / math.pi
@@ -88,10 +88,7 @@ class ControlLaw:
                 continue
             if value is None and f.name not in ("turn_rate_lag", "stop_margin"):
                 continue
-            if not (is_finite_number(value) and value >= 0):
-                raise ConfigError(
-                    f"ControlLaw.{f.name} must be a finite number >= 0, got {value!r}"
-                )
+            check_non_negative(f"ControlLaw.{f.name}", value)
         if not self.turn_rate_lag < 1:
             raise ConfigError(f"ControlLaw.turn_rate_lag must be < 1, got {self.turn_rate_lag!r}")
         if not self.stop_margin <= 1:

@@ -45,6 +45,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from mapf_gym.errors import ConfigError
+from mapf_gym.numbers import check_non_negative
 from mapf_gym.robot import RobotModel
 
 
@@ -116,13 +117,6 @@ class Uncertainty:
         return f"{type(self).__name__}({params})"
 
 
-def _nonneg(name: str, value: float) -> float:
-    value = float(value)
-    if not (value >= 0 and np.isfinite(value)):
-        raise ConfigError(f"{name} must be a finite number >= 0, got {value!r}")
-    return value
-
-
 class RandomDelay(Uncertainty):
     """A robot stops for ``duration`` seconds, starting with probability ``prob_per_second``.
 
@@ -137,8 +131,8 @@ class RandomDelay(Uncertainty):
     """
 
     def __init__(self, prob_per_second: float, duration: float):
-        self.prob_per_second = _nonneg("prob_per_second", prob_per_second)
-        self.duration = _nonneg("duration", duration)
+        self.prob_per_second = check_non_negative("prob_per_second", prob_per_second)
+        self.duration = check_non_negative("duration", duration)
 
     def reset(
         self, rng: np.random.Generator, num_robots: int, robot: RobotModel | None = None
@@ -184,8 +178,8 @@ class SpeedNoise(Uncertainty):
     """
 
     def __init__(self, std: float, correlation_time: float = 0.0):
-        self.std = _nonneg("std", std)
-        self.correlation_time = _nonneg("correlation_time", correlation_time)
+        self.std = check_non_negative("std", std)
+        self.correlation_time = check_non_negative("correlation_time", correlation_time)
 
     def reset(
         self, rng: np.random.Generator, num_robots: int, robot: RobotModel | None = None
@@ -237,8 +231,8 @@ class ActuationDisturbance(Uncertainty):
     """
 
     def __init__(self, std: float, angular_std: float = 0.0):
-        self.std = _nonneg("std", std)
-        self.angular_std = _nonneg("angular_std", angular_std)
+        self.std = check_non_negative("std", std)
+        self.angular_std = check_non_negative("angular_std", angular_std)
 
     def disturbance(
         self,
@@ -272,8 +266,8 @@ class CommunicationLatency(Uncertainty):
     """
 
     def __init__(self, mean: float, jitter: float = 0.0):
-        self.mean = _nonneg("mean", mean)
-        self.jitter = _nonneg("jitter", jitter)
+        self.mean = check_non_negative("mean", mean)
+        self.jitter = check_non_negative("jitter", jitter)
         if self.jitter > self.mean:
             raise ConfigError(f"jitter ({jitter}) must not exceed mean ({mean}): latency >= 0")
 

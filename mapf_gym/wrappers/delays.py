@@ -8,6 +8,7 @@ import numpy as np
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
 from mapf_gym.errors import ConfigError
+from mapf_gym.numbers import check_int
 from mapf_gym.seeding import Seed, np_random
 
 _STOP = {"hold": 1, "speed": np.zeros(1, dtype=np.float32), "velocity": np.zeros(2, np.float32)}
@@ -44,8 +45,7 @@ class DelayInjection(BaseParallelWrapper):
         super().__init__(env)
         if not 0.0 <= float(probability) <= 1.0:
             raise ConfigError(f"probability must be in [0, 1], got {probability!r}")
-        if isinstance(duration, bool) or not isinstance(duration, int) or duration < 1:
-            raise ConfigError(f"duration must be an int >= 1 env steps, got {duration!r}")
+        check_int("duration", duration, low=1, unit=" env steps")
         self.probability, self.duration = float(probability), duration
         self._rng = np_random(seed)
         self._mode = env.unwrapped.cfg.action_mode

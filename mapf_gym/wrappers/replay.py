@@ -10,6 +10,7 @@ import numpy as np
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
 from mapf_gym.errors import ConfigError
+from mapf_gym.numbers import check_int
 
 
 class RecordReplay(BaseParallelWrapper):
@@ -44,8 +45,7 @@ class RecordReplay(BaseParallelWrapper):
         super().__init__(env)
         if fmt not in ("html", "gif"):
             raise ConfigError(f"fmt must be 'html' or 'gif', got {fmt!r}")
-        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
-            raise ConfigError(f"every must be an int >= 1, got {every!r}")
+        check_int("every", every, low=1)
         self.folder, self.fmt, self.prefix, self.every = Path(folder), fmt, prefix, every
         self.paths: list[Path] = []
         self._episode = -1
