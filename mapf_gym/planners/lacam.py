@@ -1,12 +1,14 @@
 """LaCAM*: anytime lazy constraints addition search (Okumura, AAAI 2023 and IJCAI 2023).
 
-LaCAM searches the space of configurations (one cell per robot). A high-level node holds a
-configuration; its successors are generated lazily, one per visit, by PIBT
-(:mod:`mapf_gym.planners.lacam_pibt`) under a *constraint* ("robot ``i`` moves to cell
-``v``", "robot ``j`` moves to ``u``", ...) taken from the node's low-level search tree, which
-grows breadth-first over the robots in the node's priority order and their five possible
-cells. The high level is a depth-first search (a stack) with a table of explored
-configurations, so PIBT's greedy step is followed while it leads somewhere and other steps
+LaCAM searches the space of configurations (one cell per robot; on the rotation model one
+``cell * 4 + heading`` state per robot). A high-level node holds a configuration; its
+successors are generated lazily, one per visit, by PIBT (:mod:`mapf_gym.planners.lacam_pibt`,
+:mod:`mapf_gym.planners.lacam_pibt_rotation`) under a *constraint* ("robot ``i`` moves to
+cell ``v``", "robot ``j`` moves to ``u``", ...) taken from the node's low-level search tree,
+which grows breadth-first over the robots in the node's priority order and their five
+possible cells (four actions on the rotation model: forward, turn left or right, wait).
+The high level is a depth-first search (a stack) with a table of explored configurations,
+so PIBT's greedy step is followed while it leads somewhere and other steps
 are tried when it cycles. Every configuration is eventually generated from every node, which
 makes LaCAM complete: it finds a plan when one exists and proves infeasibility otherwise
 (``OPEN`` exhausted).
@@ -22,8 +24,9 @@ refinement). When ``OPEN`` is empty the best plan is optimal for the sum of loss
 improving plan (lower sum of costs) is yielded by
 :meth:`~mapf_gym.planners.base.Planner.iter_solutions`.
 
-Standard model with ``k = 0`` only (PIBT plans one joint step with vertex and swap
-conflicts; the rotation and k-robust models do not fit its one-step configurations).
+Standard and rotation models with ``k = 0`` (PIBT plans one joint unit-time step with
+vertex and swap conflicts; a k-robust conflict spans several steps, which one-step
+configurations do not see). On the rotation model a robot is at its goal in any heading.
 Memory: each explored configuration stores two ``[num_robots]`` arrays, so the search stops
 (status ``failed`` if no plan yet) after ``max_nodes`` configurations (default: 2e7 robot
 entries in all, about 160 MB). Same seed, same plans. PIBT is compiled with numba: 45-53x
@@ -42,11 +45,13 @@ import numpy as np
 
 from mapf_gym.errors import ConfigError
 from mapf_gym.maps.instance import Instance
+from mapf_gym.planners import lacam_pibt_rotation as rotation_pibt
 from mapf_gym.planners.base import Planner, PlanResult, Timer
 from mapf_gym.planners.constraints import GridPath
 from mapf_gym.planners.lacam_pibt import next_config
-from mapf_gym.planners.models import MAPFModel, StandardModel
+from mapf_gym.planners.models import MAPFModel, RotationModel, StandardModel
 from mapf_gym.planners.registry import register
+from mapf_gym.planners.rotation_schedule import schedule_rotation
 from mapf_gym.planners.search import GridSolver
 
 _EMPTY = np.zeros(0, np.int32)
@@ -55,7 +60,7 @@ MAX_DISTANCE_ENTRIES = 500_000_000
 
 
 class _Node:
-    """A high-level node: a configuration (bytes of int32 cells), priorities and graph links."""
+    """A high-level node: a configuration (bytes of int32 states), priorities and graph links."""
 
     __slots__ = ("key", "prio", "parent", "links", "g", "h", "tree")
 
@@ -69,7 +74,7 @@ class _Node:
         self.tree: deque[tuple[np.ndarray, np.ndarray]] = deque([(_EMPTY, _EMPTY)])
 
     def config(self) -> np.ndarray:
-        """Cells per robot (int32 ``[n]``, read-only view)."""
+        """States per robot (int32 ``[n]``, read-only view): cells, or ``cell * 4 + h``."""
         return np.frombuffer(self.key, np.int32)
 
 
@@ -85,6 +90,7 @@ class _Search:
         self.rng = rng
         self.max_nodes = max_nodes
         self.nbr = np.ascontiguousarray(solver.nbr, dtype=np.int32)
+        self.shift = 2 if solver.headings == 4 else 0  # state >> shift = cell
         self.goals = np.array([solver.goal_cell(i) for i in range(n)], np.int32)
         self.dist = np.stack([solver.distances.get(int(g)) for g in self.goals]).astype(np.int32)
         cells = len(self.nbr)
@@ -99,10 +105,10 @@ class _Search:
         self.root = root
         self.explored: dict[bytes, _Node] = {root.key: root}
         self.open: list[_Node] = [root]
-        self.goal_key = self.goals.tobytes()
         self.goal: _Node | None = None
         self.generated = 0
         self.node_limit_hit = False
+        self.seeded: int | None = None  # sum of costs of a scheduled seed plan, if any
         self._tick = itertools.count()
 
     def h(self, q: np.ndarray) -> int:
@@ -110,16 +116,37 @@ class _Search:
         return int(self.dist[self.rows, q].sum())
 
     def loss(self, qa: np.ndarray, qb: np.ndarray) -> int:
-        """Robots not resting at their goal during the step ``qa -> qb``."""
+        """Robots not resting at their goal cell during the step ``qa -> qb``."""
         goals = self.goals
-        return int(np.count_nonzero((qa != goals) | (qb != goals)))
+        return int(np.count_nonzero(((qa >> self.shift) != goals) | ((qb >> self.shift) != goals)))
+
+    def is_goal(self, node: _Node) -> bool:
+        """Whether every robot of ``node``'s configuration is at its goal cell."""
+        return bool(np.array_equal(node.config() >> self.shift, self.goals))
+
+    def moves(self, state: int) -> list[int]:
+        """The states a robot may take in one step from ``state`` (the wait last)."""
+        if self.shift:
+            return rotation_pibt.successors(state, self.nbr)
+        return [int(v) for v in self.nbr[state] if v >= 0] + [state]
+
+    def next_config(self, q: np.ndarray, order: np.ndarray, who: np.ndarray,
+                    where: np.ndarray, seed: int) -> bool:  # fmt: skip
+        """PIBT's joint step from ``q`` into ``self.q_to`` under the constraint."""
+        if self.shift:
+            return rotation_pibt.next_config(
+                q, self.q_to, order, who, where, self.nbr, self.dist, self.occ_now,
+                self.occ_nxt, seed,
+            )  # fmt: skip
+        return next_config(q, self.q_to, order, who, where, self.nbr, self.deg, self.goals,
+                           self.dist, self.occ_now, self.occ_nxt, seed)  # fmt: skip
 
     def step(self) -> bool:
         """One LaCAM* iteration; False when the search is over (OPEN empty or memory full)."""
         if not self.open or self.node_limit_hit:
             return False
         node = self.open[-1]
-        if self.goal is None and node.key == self.goal_key:
+        if (self.goal is None or node.g < self.goal.g) and self.is_goal(node):
             self.goal = node
         if self.goal is not None and node.g + node.h >= self.goal.g:
             self.open.pop()
@@ -132,14 +159,13 @@ class _Search:
         order = np.argsort(-node.prio, kind="stable").astype(np.int32)
         if len(who) < self.n:
             i = int(order[len(who)])
-            cells = [int(v) for v in self.nbr[q[i]] if v >= 0] + [int(q[i])]
-            for j in self.rng.permutation(len(cells)):
+            states = self.moves(int(q[i]))
+            for j in self.rng.permutation(len(states)):
                 node.tree.append((np.append(who, i).astype(np.int32),
-                                  np.append(where, cells[j]).astype(np.int32)))  # fmt: skip
+                                  np.append(where, states[j]).astype(np.int32)))  # fmt: skip
         seed = int(self.rng.integers(1, 2**63))
         self.generated += 1
-        if not next_config(q, self.q_to, order, who, where, self.nbr, self.deg, self.goals,
-                           self.dist, self.occ_now, self.occ_nxt, seed):  # fmt: skip
+        if not self.next_config(q, order, who, where, seed):
             return True
         self._adopt(node, q, self.q_to)
         return True
@@ -159,7 +185,7 @@ class _Search:
         if len(self.explored) >= self.max_nodes:
             self.node_limit_hit = True
             return
-        at_goal = q_new == self.goals
+        at_goal = (q_new >> self.shift) == self.goals
         prio = np.where(at_goal, node.prio - np.floor(node.prio), node.prio + 1).astype(np.float32)
         new = _Node(key, prio, node, node.g + cost, self.h(q_new))
         node.links[new] = cost
@@ -182,26 +208,38 @@ class _Search:
                     if self.goal is not None and b.g + b.h < self.goal.g:
                         self.open.append(b)
 
+    def seed(self, states: np.ndarray) -> None:
+        """Add a known plan's configurations (``[T + 1, n]`` states, a valid step each)."""
+        node = self.root
+        for q_new in states[1:]:
+            q_new = np.ascontiguousarray(q_new, np.int32)
+            self._adopt(node, node.config(), q_new)
+            known = self.explored.get(q_new.tobytes())
+            if known is None:  # the node limit: keep what was added
+                return
+            node = known
+
     def paths(self) -> list[GridPath]:
-        """The goal node's plan: each robot's cells until it last reaches its goal."""
+        """The goal node's plan: each robot's states until it last reaches its goal cell."""
         configs = []
         node = self.goal
         while node is not None:
             configs.append(node.config())
             node = node.parent
-        table = np.stack(configs[::-1]).astype(np.int64)  # [T + 1, n]
-        away = table != self.goals[None, :]
+        table = np.stack(configs[::-1]).astype(np.int64)  # [T + 1, n] states
+        cells = table >> self.shift
+        away = cells != self.goals[None, :]
         last = np.where(away.any(axis=0), len(table) - 1 - np.argmax(away[::-1], axis=0), -1)
         out = []
         for i in range(self.n):
-            cells = table[: int(last[i]) + 2, i].copy()
-            out.append(GridPath(cells, cells))
+            end = int(last[i]) + 2
+            out.append(GridPath(table[:end, i].copy(), cells[:end, i].copy()))
         return out
 
 
 @register("lacam")
 class LaCAM(Planner):
-    """Anytime LaCAM* with PIBT on the standard model (see the module docstring).
+    """Anytime LaCAM* with PIBT on the standard and rotation models (see the module docstring).
 
     Args:
         refine: keep improving after the first plan (LaCAM*); ``False`` returns the first.
@@ -211,11 +249,17 @@ class LaCAM(Planner):
             stays complete). On random-64-64-10 with 100 robots and warehouse-10-20-10-2-1
             with 200, 10 s: sum of loss 4451 -> 4413 and 22245 -> 21475 with 0.001 (none
             without restarts).
+        schedule: on the rotation model, start from the standard-model LaCAM's first plan
+            with turns inserted in its own passing orders (fast at scale, where PIBT with
+            turns alone jams); ``False``: the rotation-model search alone.
     """
 
     anytime = True
 
-    def __init__(self, refine: bool = True, max_nodes: int | None = None, restart: float = 1e-3):
+    def __init__(
+        self, refine: bool = True, max_nodes: int | None = None, restart: float = 1e-3,
+        schedule: bool = True,
+    ):  # fmt: skip
         if max_nodes is not None and max_nodes < 1:
             raise ConfigError(f"max_nodes must be >= 1, got {max_nodes}")
         if not 0 <= restart < 1:
@@ -223,6 +267,7 @@ class LaCAM(Planner):
         self.refine = bool(refine)
         self.max_nodes = max_nodes
         self.restart = float(restart)
+        self.schedule = bool(schedule)
 
     def warm_up(self) -> None:
         """Run the PIBT kernel once on a two-cell map (loads it from numba's cache)."""
@@ -233,25 +278,33 @@ class LaCAM(Planner):
         free = np.full(2, -1, np.int32)
         next_config(q, q.copy(), q.copy(), _EMPTY, _EMPTY, nbr, one, one[:1].copy(), dist, free,
                     free.copy(), 1)  # fmt: skip
+        rotation_pibt.next_config(q, q.copy(), q.copy(), _EMPTY, _EMPTY, nbr,
+                                  np.zeros((1, 8), np.int32), free, free.copy(), 1)  # fmt: skip
 
     def run_iter(
         self, instance: Instance, model: MAPFModel, timer: Timer, seed: int
     ) -> Iterator[PlanResult]:
         """Yield the first plan and every plan with a lower sum of costs."""
-        if not isinstance(model, StandardModel) or model.k != 0:
-            raise ConfigError(f"lacam plans for the standard model with k = 0, not {model!r}")
+        if not isinstance(model, (StandardModel, RotationModel)) or model.k != 0:
+            raise ConfigError(
+                f"lacam plans for the standard and rotation models with k = 0, not {model!r}"
+            )
         n = instance.num_robots
         cells = instance.grid.width * instance.grid.height
+        cells *= 4 if isinstance(model, RotationModel) else 1
         if n * cells > MAX_DISTANCE_ENTRIES:
             raise ConfigError(
-                f"lacam keeps one distance table per robot: {n} robots x {cells} cells needs "
+                f"lacam keeps one distance table per robot: {n} robots x {cells} states needs "
                 f"{4 * n * cells / 1e9:.1f} GB, over {4 * MAX_DISTANCE_ENTRIES / 1e9:.0f} GB"
             )
         solver, early = self.prepare(instance, model, timer, seed)
         if early is not None:
             return early
         limit = self.max_nodes or max(1000, 20_000_000 // max(n, 1))
-        search = _Search(solver, n, np.random.default_rng(seed), limit, self.restart)
+        rng = np.random.default_rng(seed)
+        search = _Search(solver, n, rng, limit, self.restart)
+        if search.shift and self.schedule:
+            self._seed_rotation(search, instance, timer, rng.spawn(1)[0], limit)
         best: PlanResult | None = None
         best_loss = None
         while not timer.expired():
@@ -269,12 +322,34 @@ class LaCAM(Planner):
                 break
         return self._final(search, best, instance, model, timer, seed)
 
+    def _seed_rotation(self, search: _Search, instance: Instance, timer: Timer,
+                       rng: np.random.Generator, limit: int) -> None:  # fmt: skip
+        """Seed a rotation-model search with the standard model's first plan, scheduled.
+
+        The standard-model LaCAM finds its first plan (until the time limit); its cells are
+        turned into rotation actions in its own passing orders
+        (:func:`~mapf_gym.planners.rotation_schedule.schedule_rotation`) and the resulting
+        configurations join the search's graph, so the rotation search starts with a plan
+        and refines it (LaCAM*).
+        """
+        std = _Search(StandardModel().solver(instance), search.n, rng, limit)
+        while std.goal is None and not timer.expired() and std.step():
+            pass
+        if std.goal is None:
+            return
+        heads = np.array([instance.start_heading(i) for i in range(search.n)], np.int64)
+        states = schedule_rotation([p.cells for p in std.paths()], heads, search.nbr)
+        table = np.stack([np.pad(s, (0, max(map(len, states)) - len(s)), mode="edge")
+                          for s in states], axis=1)  # fmt: skip
+        search.seed(table)
+        search.seeded = int(sum(len(s) - 1 for s in states))
+
     def _stats(self, search: _Search, solver_stats: dict[str, Any]) -> dict[str, Any]:
         return {
             **solver_stats, "high_level_nodes": len(search.explored),
             "generated_nodes": search.generated, "lower_bound": search.root.h,
             "loss": None if search.goal is None else search.goal.g,
-            "node_limit_hit": search.node_limit_hit,
+            "node_limit_hit": search.node_limit_hit, "scheduled_soc": search.seeded,
             "optimal": not search.open and not search.node_limit_hit,
         }  # fmt: skip
 

@@ -108,8 +108,8 @@ def test_time_limit_and_node_limit():
 
 def test_rejects_other_models():
     inst = random_instance(OPEN, 3, np.random.default_rng(0))
-    for model, k in (("rotation", 0), ("standard", 1)):
-        with pytest.raises(ConfigError, match="standard model with k = 0"):
+    for model, k in (("rotation", 1), ("standard", 1)):
+        with pytest.raises(ConfigError, match="standard and rotation models with k = 0"):
             get("lacam").solve(inst, model=model, k=k, time_limit=5)
     with pytest.raises(ConfigError, match="max_nodes"):
         get("lacam", max_nodes=0)
@@ -129,5 +129,5 @@ def test_restarts_keep_plans_valid(restart):
 def test_distance_tables_are_bounded(monkeypatch):
     monkeypatch.setattr("mapf_gym.planners.lacam.MAX_DISTANCE_ENTRIES", 100)
     inst = random_instance(OPEN, 3, np.random.default_rng(0))  # 3 robots x 40 cells
-    with pytest.raises(ConfigError, match="one distance table per robot: 3 robots x 40 cells"):
+    with pytest.raises(ConfigError, match="one distance table per robot: 3 robots x 40 states"):
         get("lacam").solve(inst, time_limit=5)
