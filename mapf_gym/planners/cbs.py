@@ -142,8 +142,14 @@ class CBS(Planner):
 
     def run(self, instance: Instance, model: MAPFModel, timer: Timer, seed: int) -> PlanResult:
         """Search for an optimal plan until the time limit."""
+        if model.name == "kinodynamic":
+            from mapf_gym.planners.cbs_kino import solve_kinodynamic  # the model loads lazily
+
+            return solve_kinodynamic(self, instance, model, timer, seed)
         if not isinstance(model, GridModel):
-            raise ConfigError(f"cbs supports the standard and rotation models, not {model.name!r}")
+            raise ConfigError(
+                f"cbs supports the standard, rotation and kinodynamic models, not {model.name!r}"
+            )
         n = instance.num_robots
         solver, early = self.prepare(instance, model, timer, seed)
         if early is not None:

@@ -124,6 +124,7 @@ class KinoTable:
         self.k = float(k)
         self._paths: dict[int, list] = {}  # id(path) -> [path, count]
         self._soft: dict[int, list] = {}  # the conflict-avoidance paths, likewise
+        self._blocks: list[tuple[int, float, float]] = []  # raw (cell, start, end) entries
         self._csr: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._soft_csr: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
@@ -158,6 +159,17 @@ class KinoTable:
         self._remove(self._paths, path)
         self._csr = None
 
+    def block(self, cell: int, start: float, end: float) -> None:
+        """Forbid ``cell`` during the open interval ``(start, end)`` s (not widened by ``k``).
+
+        What a CBS constraint says to the robot it binds: its occupancy of ``cell`` may touch
+        the interval's ends but not overlap it.
+        """
+        if not start < end:
+            raise ConfigError(f"blocked interval ({start}, {end}) s of cell {cell} is empty")
+        self._blocks.append((int(cell), float(start), float(end)))
+        self._csr = None
+
     def soft_reserve(self, path: KinoPath) -> None:
         """Count a path in the conflict-avoidance table (tie-breaking only, never blocking)."""
         self._add(self._soft, path)
@@ -186,6 +198,11 @@ class KinoTable:
         """
         if self._csr is None:
             cell, start, end = self._intervals(self._paths)
+            if self._blocks:
+                bc, bs, be = (np.array(col) for col in zip(*self._blocks))
+                cell, start, end = (np.concatenate(x) for x in ((cell, bc), (start, bs), (end, be)))
+                order = np.lexsort((start, cell))
+                cell, start, end = cell[order], start[order], end[order]
             self._csr = _merge(cell, start, end, self.num_cells)
         return self._csr
 
