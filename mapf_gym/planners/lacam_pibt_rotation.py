@@ -34,7 +34,7 @@ def successors(state: int, nbr: np.ndarray) -> list[int]:
     """The states one timestep from ``state``: forward (if a cell is there), turns, wait.
 
     >>> successors(0 * 4 + 1, np.array([[-1, 1, -1, -1], [-1, -1, -1, 0]]))  # cell 0 east
-    [5, 6, 4, 1]
+    [5, 2, 0, 1]
     """
     cell, head = state >> 2, state & 3
     out = [cell * 4 + ((head + 1) & 3), cell * 4 + ((head + 3) & 3), state]
