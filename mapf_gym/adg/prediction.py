@@ -46,6 +46,9 @@ class WindowPrediction:
         self.last_touched = self._touched
         self.last_gainers = np.zeros(0, dtype=np.int64)
         self._waited = np.zeros(a, dtype=np.int64)
+        self._gate_side = np.full(a, -1, dtype=np.int8)  # side of the pair arriving, or -1
+        for side in (0, 1):
+            self._gate_side[self.orders.pair_arrive[:, side]] = side
         self._succ_robot = self._robot_of[self._succ].astype(np.int32)  # [E]
         per_action = (np.zeros(a, dtype=np.int32), np.zeros(a, dtype=np.int32))
         per_robot = (np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n, dtype=np.int64))
@@ -97,8 +100,8 @@ class WindowPrediction:
         args = (self._delivered, self._robot_of, self._next, limit, self._out_ptr, self._succ)
         waited = self._waited
         total, count = _reorder_kernels().predict_finish(
-            float(now), start_delay, duration, *args, self._succ_robot, on, self._gate, out,
-            waited, *self._predict_scratch,
+            float(now), start_delay, duration, *args, self._succ_robot, on, self._gate,
+            self._gate_side, self._pair_state, out, waited, *self._predict_scratch,
         )  # fmt: skip
         if gains is not None:
             self._gains(now, start_delay, duration, out, on, gains, waited[:count])

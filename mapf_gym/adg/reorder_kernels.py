@@ -20,7 +20,8 @@ from mapf_gym.adg.passing_kernels import reaches
 @njit(cache=True)
 def predict_finish(
     now, start_delay, duration, delivered, robot_of, first, limit, succ_ptr, succ, succ_robot,
-    edge_on, gate, finish, waited, pend, live_ptr, pos, chain, live_end, stack, live,
+    edge_on, gate, gate_side, state, finish, waited, pend, live_ptr, pos, chain, live_end,
+    stack, live,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Predicted finish time of the actions in a receding window (longest paths).
 
@@ -42,8 +43,9 @@ def predict_finish(
     ``pos`` (int), ``chain`` (float), ``live_end`` (int) are ``[N]``, ``stack`` int
     ``[N + A]`` and ``live`` int ``[E]``, any contents. With a cycle, the finish times of
     the actions on or after it are left unspecified. ``waited`` (int ``[A]``) receives the
-    pairs' arrivals (``gate``) that start later than their robot's previous action ends
-    (or than the robot can start), for :func:`pair_gains`.
+    second robots' arrivals (``gate``: the pair whose arrival each action is, ``gate_side``
+    its side; ``state``: the pair states) that start later than their robot's previous
+    action ends (or than the robot can start), for :func:`pair_gains`.
 
     Returns:
         (sum over robots of the predicted finish of their window's last action, s, ``now``
@@ -94,8 +96,9 @@ def predict_finish(
             finish[u] = f
             done += 1
             if gate[u] >= 0 and f - duration[u] > (t if t > -np.inf else now + start_delay[r]):
-                waited[num_waited] = u
-                num_waited += 1
+                if gate_side[u] == 1 - state[gate[u]]:  # the second robot's arrival
+                    waited[num_waited] = u
+                    num_waited += 1
             stop = live_ptr[u + 1] if u + 1 < end else live_end[r]
             for k in range(live_ptr[u], stop):
                 w = live[k]
