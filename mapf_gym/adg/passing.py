@@ -60,9 +60,11 @@ class PassingOrders:
         gate: int ``[A]``: the pair whose arrival each action is, or -1.
         planned_time: float ``[A]`` (plan time units).
         pair_state: int8 ``[P]``, the initial states (see :meth:`with_states`).
-        lookahead: ``(first, second[, hold])``: the plan's first (second) robot of a pair
-            claims an open pass once its next action is at most this many actions before
-            its arrival; ``hold`` see :meth:`with_states`.
+        lookahead: ``(first, second[, hold[, margin]])``: the plan's first (second) robot
+            of a pair claims an open pass once its next action is at most this many actions
+            before its arrival; ``hold`` see :meth:`with_states`; ``margin >= 0``: the
+            second robot claims only while the first one's next action is more than
+            ``margin`` actions before the first's arrival (-1: no such condition).
     """
 
     offsets: np.ndarray
@@ -90,13 +92,13 @@ class PassingOrders:
         return int(len(self.pair_loc))
 
     def with_states(
-        self, open_bidirectional: bool, lookahead: tuple[int, int] = (3, 0), hold: int = -1
+        self, open_bidirectional: bool, lookahead: tuple[int, ...] = (3, 0), hold: int = -1
     ) -> PassingOrders:
         """A copy whose trackers start with the bidirectional pairs open (or all forward).
 
         Args:
             open_bidirectional: leave the marked pairs open (BTPG), else all forward.
-            lookahead: see :attr:`lookahead`.
+            lookahead: ``(first, second[, margin])``, see :attr:`lookahead`.
             hold: ``h >= 0``: hold back the release of each fixed pair's first arrival until
                 the robot is within ``h`` actions of it (the pair stays switchable till
                 then); -1: release as the ADG does.
@@ -106,7 +108,8 @@ class PassingOrders:
             states[self.bidirectional] = int(PairState.OPEN)
         on = self.edge_on.copy()
         on[self.pair_edge[self.bidirectional, 1]] = open_bidirectional
-        look = (int(lookahead[0]), int(lookahead[1]), int(hold))
+        margin = int(lookahead[2]) if len(lookahead) > 2 else -1
+        look = (int(lookahead[0]), int(lookahead[1]), int(hold), margin)
         kw = dict(vars(self), pair_state=states, edge_on=on, lookahead=look)
         return PassingOrders(**kw)
 

@@ -134,8 +134,10 @@ class ADGTracker:
         self._pair_edge = np.asarray(getattr(graph, "pair_edge", pairs), dtype=np.int64)
         self._in_pos = getattr(graph, "in_pos", None)
         look = np.asarray(getattr(graph, "lookahead", (0, 0)), dtype=np.int64).reshape(-1)
-        hold = look[2:3] if len(look) > 2 else np.array([-1])  # -1: fixed pairs never held
-        self._look = np.concatenate([np.broadcast_to(look[:2], (2,)), hold]).astype(np.int64)
+        # (first, second, hold, reverse margin); -1: fixed pairs never held, no margin
+        self._look = np.full(4, -1, dtype=np.int64)
+        self._look[:2] = look[:2]
+        self._look[2 : len(look)] = look[2:4]
         self._gated = len(self._pair_state0) > 0
         self._edge_on = self._edge_on0.copy()
         self._pair_state = self._pair_state0.copy()

@@ -11,7 +11,11 @@ both robots' arrivals. When a robot's frontier reaches its gated arrival, nothin
 pending and the robot within ``K_LOOKAHEAD[side]`` actions of it (side 0: the plan's first
 robot, 1: the second), the robot claims the pass: the
 other direction is switched off, atomically inside this single-threaded pass, so the two
-robots can never both be released into the shared location. If ``K_LOOKAHEAD[2]`` is
+robots can never both be released into the shared location. If ``K_LOOKAHEAD[3]`` is
+``m >= 0``, the second robot claims only while the plan's first robot is still more than
+``m`` actions before its own arrival (a pass against the plan only when the first robot is
+far behind; the first robot's claim never waits on the other, so this cannot deadlock).
+If ``K_LOOKAHEAD[2]`` is
 ``h >= 0``, the first robot's arrival of each *fixed* pair is held the same way until the
 robot is within ``h`` actions of it, so that the pair stays switchable until then (a hold
 waits only on the robot's own progress, so it never deadlocks). A plain ADG has every flag
@@ -41,9 +45,13 @@ def _claimable(g, state):  # pragma: no cover - compiled
     p = state[K_GATE][g]
     if p < 0 or pending[g] != 1 or state[K_PAIR_STATE][p] != PAIR_OPEN:
         return -1
-    side = 0 if state[K_PAIR_ARRIVE][p, 0] == g else 1
-    if nxt[robot_of[g]] < g - state[K_LOOKAHEAD][side]:
+    arrive, look = state[K_PAIR_ARRIVE], state[K_LOOKAHEAD]
+    side = 0 if arrive[p, 0] == g else 1
+    if nxt[robot_of[g]] < g - look[side]:
         return -1  # not near enough yet: the claim waits until the robot approaches
+    a0 = arrive[p, 0]
+    if side == 1 and look[3] >= 0 and nxt[robot_of[a0]] >= a0 - look[3]:
+        return -1  # against the plan only when the plan's first robot is far behind
     return side
 
 

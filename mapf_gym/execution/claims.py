@@ -42,8 +42,9 @@ class ClaimExecutor(BTPGExecutor):
         world, adg, controller, uncertainty, rng: as for
             :class:`~mapf_gym.execution.ADGExecutor`.
         **kwargs: the keyword options of :class:`~mapf_gym.execution.passing.BTPGExecutor`
-            (``lookahead``, ``reverse_lookahead``: the BTPG rule that decides the open
-            passes nobody claims) and of :class:`~mapf_gym.execution.ADGExecutor`.
+            (``lookahead``, ``reverse_lookahead``, ``reverse_margin``: the BTPG rule that
+            decides the open passes nobody claims) and of
+            :class:`~mapf_gym.execution.ADGExecutor`.
 
     Attributes:
         num_claims: claims applied since the last reset.

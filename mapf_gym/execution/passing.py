@@ -8,8 +8,9 @@ bookkeeping differs (a :class:`~mapf_gym.adg.switching.PassingTracker`).
   marked bidirectional when the graph is built start open; the first robot ready (its
   other dependencies met and within ``lookahead`` actions of the shared location) takes
   the pass inside the compiled delivery, and the order is fixed from then on. The plan's
-  second robot counts as ready only once it stands at the doorstep (``reverse_lookahead``).
-  Two robots
+  second robot counts as ready only once it stands at the doorstep (``reverse_lookahead``)
+  and while the plan's first robot is more than ``reverse_margin`` actions from its own
+  arrival (it is really late, not a step short of its ``lookahead``). Two robots
   can never be released into the same location in one step: a claim switches the other
   direction off before anything else is delivered.
 * :class:`STPGExecutor` (switchable TPG, after Berndt et al. 2023 and the switchable-edge
@@ -84,8 +85,12 @@ class BTPGExecutor(ADGExecutor):
             is at most this many actions before its move into the shared location (default
             3: about a cell and a half ahead, split moves and turns counted).
         reverse_lookahead: the same for the plan's second robot (default 0: only once it
-            stands at the location's doorstep, all its earlier actions done), so a pass
-            goes against the plan only when the plan's first robot is really late.
+            stands at the location's doorstep, all its earlier actions done).
+        reverse_margin: and only while the plan's first robot's next action is more than
+            this many actions before its own arrival (default 4: one more than
+            ``lookahead``, so a first robot merely a step short of claiming is not
+            overtaken; ``None``: no such condition). A pass then goes against the plan
+            only when the plan's first robot is really late.
         **kwargs: the keyword options of :class:`ADGExecutor`.
     """
 
@@ -99,11 +104,14 @@ class BTPGExecutor(ADGExecutor):
         *,
         lookahead: int = 3,
         reverse_lookahead: int = 0,
+        reverse_margin: int | None = 4,
         **kwargs: float | None,
     ):
+        margin = -1 if reverse_margin is None else _count("reverse_margin", reverse_margin)
         self.lookahead = (
             _count("lookahead", lookahead),
             _count("reverse_lookahead", reverse_lookahead),
+            margin,
         )
         super().__init__(world, adg, controller, uncertainty, rng, **kwargs)
 
@@ -139,7 +147,8 @@ class STPGExecutor(BTPGExecutor):
         hold: release the plan's first robot of a fixed pair into the shared location only
             once it is within ``hold`` actions of it (``None``: as soon as the ADG would),
             so that the order stays switchable until then.
-        lookahead, reverse_lookahead: as for :class:`BTPGExecutor` (open pairs).
+        lookahead, reverse_lookahead, reverse_margin: as for :class:`BTPGExecutor` (open
+            pairs).
         **kwargs: the keyword options of :class:`ADGExecutor`.
 
     Attributes:

@@ -105,7 +105,7 @@ def _orientations_acyclic(graph, adg, tr, rng):
         min_size=1,
         max_size=30,
     ),
-    look=st.sampled_from([(0, 0), (3, 0), None]),  # open pairs, or every pair fixed
+    look=st.sampled_from([(0, 0), (3, 0), (3, 0, 4), None]),  # open pairs, or all fixed
 )
 def test_any_claims_keep_the_graph_acyclic_and_each_robots_order(small, brute, ops, look):
     """Any sequence of claims, legal or not, interleaved with deliveries, stays safe."""

@@ -39,6 +39,26 @@ def test_crossing_pair_is_bidirectional_and_first_ready_takes_it():
     assert tr.released_end[0] <= a0  # at its doorstep too, still waiting
 
 
+def test_the_second_robot_goes_first_only_while_the_first_is_beyond_the_margin():
+    adg = _crossing()
+    orders = adg.passing_orders()
+    p = int(np.flatnonzero(orders.bidirectional)[0])
+    a0, a1 = orders.pair_arrive[p].tolist()
+    away = a0 - int(adg.offsets[0])  # robot 0's actions before its arrival, at the start
+    for margin, state in ((away - 1, PairState.REVERSED), (away, PairState.OPEN)):
+        tr = orders.with_states(True, (0, 0, margin)).tracker()
+        assert tr.orders.lookahead[3] == margin
+        tr.deliver(np.arange(adg.offsets[1], a1))  # robot 1 at its doorstep
+        assert tr.pair_state[p] == state, margin
+    assert tr.released_end[1] <= a1  # robot 0 is too near: robot 1 waits for it
+    tr.deliver(np.arange(adg.offsets[0], a0))
+    assert tr.pair_state[p] == PairState.FORWARD and tr.released_end[0] > a0
+    while not tr.done:  # and nobody deadlocks
+        ready = np.flatnonzero(tr.frontier > tr.next_action)
+        assert len(ready), "deadlock"
+        tr.deliver(adg.offsets[ready] + tr.next_action[ready])
+
+
 def test_both_ready_in_one_batch_only_one_is_released_into_the_location():
     adg = _crossing()
     orders = adg.passing_orders()

@@ -22,7 +22,7 @@ def test_registered_and_without_claims_it_is_btpg_bit_for_bit(smart_plan):
     assert get_executor("claim") is ClaimExecutor
     plan, inst = smart_plan(SMALL[0])
     unc = RandomDelay(0.05, 5.0) + SpeedNoise(0.1) + CommunicationLatency(0.3, 0.2)
-    for options in ({}, {"lookahead": 0}):
+    for options in ({}, {"lookahead": 0}, {"reverse_margin": None}):
         kw = {"uncertainty": unc, "seed": 2, "executor_options": options}
         ref = execute(plan, inst, executor="btpg", **kw)
         got = execute(plan, inst, executor="claim", **kw)
