@@ -5,7 +5,8 @@ For each map, robot count, uncertainty condition and seed, the same third-party 
 too) is executed by every executor with the same delay seed. Conditions: ``RandomDelay`` at
 each ``--rates`` value (per second, ``--duration`` s stops), and the heaviest rate plus
 ``CommunicationLatency(--latency, jitter = latency / 2)``. Printed: mean AET per executor
-and the change of ``btpg`` / ``stpg`` against ``adg`` in the same run (negative = faster).
+and the change of ``btpg`` / ``stpg`` against ``adg`` in the same run (negative = faster),
+and of ``stpg`` against ``btpg``.
 Then the wall time per control step at ``--step-robots`` robots (warehouse), each
 executor against ``adg`` measured in the same run, after building its graph.
 
@@ -79,7 +80,7 @@ def load_runs(path: Path | None) -> dict[str, dict]:
 
 
 def aet_row(plan: Plan, inst: object, unc: object, key: tuple, args: argparse.Namespace):
-    """Mean adg AET (s), btpg / stpg change against it (%), and contacts summed.
+    """Mean adg AET (s); btpg / stpg change against it and stpg against btpg (%); contacts.
 
     Each run is appended to ``args.out`` as soon as it ends; runs found there are reused.
     """
@@ -101,23 +102,27 @@ def aet_row(plan: Plan, inst: object, unc: object, key: tuple, args: argparse.Na
                         f.write(json.dumps(done[k]) + "\n")
             aet[e].append(done[k]["aet"])
             contacts += done[k]["contacts"]
-    base = float(np.mean(aet["adg"]))
-    rel = [100.0 * (float(np.mean(aet[e])) / base - 1.0) for e in ("btpg", "stpg")]
+    mean = {e: float(np.mean(v)) for e, v in aet.items()}
+    base = mean["adg"]
+    rel = [100.0 * (mean[e] / base - 1.0) for e in ("btpg", "stpg")]
+    rel.append(100.0 * (mean["stpg"] / mean["btpg"] - 1.0))
     return base, rel, contacts
 
 
 def aet_table(args: argparse.Namespace) -> None:
     """Print mean AET per executor and the change against adg, as a Markdown table."""
-    print("| map | robots | condition | adg AET (s) | btpg | stpg | contacts |")
-    print("| --- | --- | --- | --- | --- | --- | --- |")
+    head = ("map", "robots", "condition", "seeds", "adg AET (s)", "btpg", "stpg")
+    print("| " + " | ".join((*head, "stpg vs btpg", "contacts")) + " |")
+    print("| --- " * (len(head) + 2) + "|")
     for robots in args.robots:
         for short in args.maps:
             plan, inst = load(MAPS[short], robots)
             for label, unc in conditions(args):
                 base, rel, contacts = aet_row(plan, inst, unc, (short, robots, label), args)
+                cells = " | ".join(f"{x:+.2f} %" for x in rel)
                 print(
-                    f"| {short} | {robots} | {label} | {base:.1f} | {rel[0]:+.2f} % | "
-                    f"{rel[1]:+.2f} % | {contacts} |",
+                    f"| {short} | {robots} | {label} | {args.seeds} | {base:.1f} | {cells} | "
+                    f"{contacts} |",
                     flush=True,
                 )
 
