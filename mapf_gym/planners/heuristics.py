@@ -77,6 +77,29 @@ def _bfs_rotation(nbr: np.ndarray, goal: int) -> np.ndarray:
     return dist
 
 
+@nb.njit(cache=True)
+def moves_and_stay(nbr: np.ndarray, here: int, out: np.ndarray) -> int:  # pragma: no cover
+    """The cells a robot at ``here`` may take next: its neighbours, then ``here`` (the wait).
+
+    Args:
+        nbr: int ``[cells, 4]`` neighbour table (``-1``: no neighbour), as
+            :meth:`~mapf_gym.maps.grid.GridMap.neighbour_array`.
+        here: the robot's cell (flat index).
+        out: int array of at least five slots; the cells are written to its front.
+
+    Returns:
+        How many cells were written (1 to 5).
+    """
+    m = 0
+    for d in range(4):
+        v = nbr[here, d]
+        if v >= 0:
+            out[m] = v
+            m += 1
+    out[m] = here
+    return m + 1
+
+
 def cell_distances(nbr: np.ndarray, goal: int) -> np.ndarray:
     """BFS distances (timesteps) from every cell to ``goal`` (flat index); int32 ``[cells]``."""
     return _bfs_cells(nbr, int(goal))

@@ -26,6 +26,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from mapf_gym.planners.heuristics import moves_and_stay
+
 #: Cells per robot and step: four neighbours and the wait.
 BRANCH = 5
 
@@ -42,14 +44,7 @@ def _xorshift(state):  # pragma: no cover - compiled
 def _candidates(agent, here, nbr, dist, rng, out_c):  # pragma: no cover - compiled
     """Cells robot ``agent`` may take from ``here``, nearest to its goal first; their count."""
     keys = np.empty(BRANCH, np.float64)
-    m = 0
-    for d in range(4):
-        v = nbr[here, d]
-        if v >= 0:
-            out_c[m] = v
-            m += 1
-    out_c[m] = here
-    m += 1
+    m = moves_and_stay(nbr, here, out_c)
     for j in range(m):
         rng[0] = _xorshift(rng[0])
         tie = (rng[0] >> np.uint64(11)) * (1.0 / 9007199254740992.0)

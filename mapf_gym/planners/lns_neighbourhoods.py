@@ -27,6 +27,7 @@ import numba as nb
 import numpy as np
 
 from mapf_gym.errors import ConfigError
+from mapf_gym.planners.heuristics import moves_and_stay
 
 #: Names of the destroy heuristics, in the order :class:`AdaptiveWeights` indexes them.
 HEURISTICS = ("random", "agent", "intersection")
@@ -184,14 +185,7 @@ def _walk_kernel(table, goal_agent, goal_time, nbr, dist, agent, loc, start_t, u
     opts = np.empty(5, np.int64)
     r = 0
     for t in range(start_t, upper):
-        n = 0
-        for d in range(4):
-            v = nbr[loc, d]
-            if v >= 0:
-                opts[n] = v
-                n += 1
-        opts[n] = loc
-        n += 1
+        n = moves_and_stay(nbr, loc, opts)
         moved = False
         while n > 0:
             j = int(rand[r % len(rand)] * n)
