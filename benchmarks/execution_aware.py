@@ -12,7 +12,15 @@ many scenarios the aet objective executed faster.
 
 Both predictor objectives run with ``soc_slack=0`` by default (``--soc-slack``): each repair
 is bounded by the neighbourhood's old sum of costs, as with ``objective="soc"``, and the
-predicted AET decides among the repairs that pass (ties included).
+predicted AET decides among the repairs that pass (ties included). A ``-lex`` objective
+(``aet-lex``, ``aet-cp-lex``) runs the same predictor with ``lexicographic=True``: a repair
+that lowers the sum of costs is kept without evaluating the predictor, which only decides
+among repairs of equal sum of costs. ``--objectives`` picks them (default ``aet aet-cp
+aet-cp-lex``; ``soc`` always runs, as the baseline).
+
+``--out FILE`` appends each instance's figures to a JSON-lines file and skips the instances
+already in it (same map, robots and scenario), so a stopped run resumes; the summary covers
+every instance in the file.
 
 The predictor is fitted on data disjoint from the evaluation: a bounded prelude runs the
 studies' ``soc-aet`` sweep (MAPF-LNS, every yielded plan executed) on ``--fit-scens``
@@ -34,11 +42,13 @@ Usage::
 
     python benchmarks/execution_aware.py [--maps warehouse-10-20-10-2-1 ...] [--agents 100 200]
         [--scens 1 2 3 4 5] [--time-limit 10] [--predictor aet_model.json] [--work DIR]
+        [--objectives aet aet-cp aet-cp-lex] [--delay-seeds 0 1 2] [--out rows.jsonl]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import tempfile
 import time
@@ -56,6 +66,9 @@ from mapf_gym.sim import RandomDelay
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "movingai"
 MAPS = ("warehouse-10-20-10-2-1", "random-64-64-10", "room-64-64-16")
+#: Objective name -> (predictor name, lexicographic).
+OBJECTIVES = {"aet": ("aet", False), "aet-cp": ("aet-cp", False),
+              "aet-lex": ("aet", True), "aet-cp-lex": ("aet-cp", True)}  # fmt: skip
 
 
 def fit_predictors(args: argparse.Namespace, work: Path) -> tuple[Path, Path]:
@@ -99,11 +112,21 @@ def measure(plan, inst, predictors: dict, args: argparse.Namespace) -> dict:
                    "exec_bad": bad}  # fmt: skip
 
 
+def lns_options(name: str, predictors: dict, args: argparse.Namespace) -> dict:
+    """The LNS options of objective ``name`` (``soc`` or a key of :data:`OBJECTIVES`)."""
+    if name == "soc":
+        return {}
+    pred, lex = OBJECTIVES[name]
+    if lex:
+        return {"objective": predictors[pred], "lexicographic": True}
+    return {"objective": predictors[pred], "soc_slack": args.soc_slack}
+
+
 def run_all(inst, predictors: dict, args: argparse.Namespace) -> dict[str, dict]:
     """LNS with each objective on one instance: the figures of each final plan."""
     out = {}
-    for name, objective in (("soc", "soc"), *predictors.items()):
-        opts = {} if name == "soc" else {"objective": objective, "soc_slack": args.soc_slack}
+    for name in ("soc", *args.objectives):
+        opts = lns_options(name, predictors, args)
         res = get("lns", **opts).solve(inst, time_limit=args.time_limit, seed=args.seed)
         if res.plan is None:
             out[name] = {"status": res.status}
@@ -119,8 +142,9 @@ def warm_up(predictors: dict, args: argparse.Namespace) -> None:
     m = args.maps[0]
     inst = load_instance(args.data / "maps" / f"{m}.map",
                          args.data / "scens" / f"{m}-random-{args.scens[0]}.scen", 5)  # fmt: skip
-    for objective in predictors.values():
-        res = get("lns", objective=objective, max_iterations=3).solve(inst, time_limit=30)
+    for name in args.objectives:
+        opts = lns_options(name, predictors, args)
+        res = get("lns", max_iterations=3, **opts).solve(inst, time_limit=30)
         execute(res.plan, inst)
 
 
@@ -133,13 +157,14 @@ def summary_row(m: str, n: int, name: str, pairs: list[dict], total: int) -> str
     """One table row: objective ``name`` against ``soc`` on the instances both solved."""
     if not pairs:
         return f"| {m} | {n} | {name} | 0/{total} | | | | | | |"
+    pred = f"pred_{OBJECTIVES[name][0]}"
     ch = {f: np.mean([pct(p[name][f], p["soc"][f]) for p in pairs])
-          for f in ("soc", f"pred_{name}", "aet", "aet_delay")}  # fmt: skip
+          for f in ("soc", pred, "aet", "aet_delay")}  # fmt: skip
     faster = sum(p[name]["aet"] < p["soc"]["aet"] for p in pairs)
     faster_d = sum(p[name]["aet_delay"] < p["soc"]["aet_delay"] for p in pairs)
     it = [np.mean([p[o]["iterations"] for p in pairs]) for o in ("soc", name)]
     return (f"| {m} | {n} | {name} | {len(pairs)}/{total} | {ch['soc']:+.2f} % | "
-            f"{ch[f'pred_{name}']:+.2f} % | {ch['aet']:+.2f} % | {ch['aet_delay']:+.2f} % | "
+            f"{ch[pred]:+.2f} % | {ch['aet']:+.2f} % | {ch['aet_delay']:+.2f} % | "
             f"{faster} / {faster_d} | {it[0]:.0f} / {it[1]:.0f} |")  # fmt: skip
 
 
@@ -154,7 +179,7 @@ def summarise(rows: list[tuple[str, int, int, dict]], names: list[str]) -> list[
     for m, n in keys:
         here = [r for mm, nn, _, r in rows if (mm, nn) == (m, n)]
         for name in names:
-            pairs = [r for r in here if "soc" in r["soc"] and "soc" in r[name]]
+            pairs = [r for r in here if "soc" in r["soc"] and "soc" in r.get(name, {})]
             lines.append(summary_row(m, n, name, pairs, len(here)))
     return lines
 
@@ -198,6 +223,10 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--fit-plans", type=int, default=8, help="plans kept per fitting run")
     p.add_argument("--work", type=Path, default=None, help="folder of the fitting prelude")
     p.add_argument("--data", type=Path, default=DATA, help="movingai folder (maps/, scens/)")
+    p.add_argument("--objectives", nargs="+", choices=list(OBJECTIVES),
+                   default=["aet", "aet-cp", "aet-cp-lex"], help="compared with soc")  # fmt: skip
+    p.add_argument("--out", type=Path, default=None,
+                   help="JSON-lines file of the figures (resumed when it exists)")  # fmt: skip
     return p.parse_args(argv)
 
 
@@ -220,19 +249,44 @@ def main(argv: list[str] | None = None) -> int:
           f"{args.delay_prob}/s x {args.delay_duration} s, seeds {args.delay_seeds}",
           flush=True)  # fmt: skip
     warm_up(predictors, args)
-    rows = []
+    rows = load_rows(args.out)
+    done = {(m, n, s) for m, n, s, _ in rows}
     for m in args.maps:
         for n in args.agents:
             for s in args.scens:
+                if (m, n, s) in done:
+                    continue
                 scen = args.data / "scens" / f"{m}-random-{s}.scen"
                 inst = load_instance(args.data / "maps" / f"{m}.map", scen, n)
                 r = run_all(inst, predictors, args)
                 rows.append((m, n, s, r))
+                save_row(args.out, (m, n, s, r))
                 print(line(m, n, s, r), flush=True)
     print("\nchange against objective=soc (mean over scenarios; faster: scenarios where the")
     print("objective's plan executed faster than soc's):")
-    print("\n".join(summarise(rows, list(predictors))))
+    print("\n".join(summarise(rows, list(args.objectives))))
     return 0
+
+
+def load_rows(path: Path | None) -> list[tuple[str, int, int, dict]]:
+    """The instances already measured in the JSON-lines file ``path`` (none if absent)."""
+    if path is None or not path.exists():
+        return []
+    rows = []
+    for text in path.read_text(encoding="utf-8").splitlines():
+        if text.strip():
+            d = json.loads(text)
+            rows.append((d["map"], int(d["robots"]), int(d["scenario"]), d["results"]))
+    return rows
+
+
+def save_row(path: Path | None, row: tuple[str, int, int, dict]) -> None:
+    """Append one instance's figures to the JSON-lines file ``path`` (if given)."""
+    if path is None:
+        return
+    m, n, s, r = row
+    with path.open("a", encoding="utf-8") as f:
+        f.write(json.dumps({"map": m, "robots": n, "scenario": s, "results": r}) + "\n")
 
 
 if __name__ == "__main__":

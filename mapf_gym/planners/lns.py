@@ -79,6 +79,13 @@ class LNS(Planner):
             sum of costs plus this much per replanned robot (timesteps, or seconds on the
             kinodynamic model), as the sum-of-costs search is bounded by the old cost;
             ``None`` (default): unbounded repairs.
+        lexicographic: with a plan-cost objective, minimise the sum of costs first and the
+            objective among plans of equal sum of costs: repairs are bounded by the old sum
+            of costs (as ``soc_slack=0``), a repair that lowers it is kept without evaluating
+            the objective (the tracker is told its paths when the objective is next needed),
+            and a repair of equal sum of costs is evaluated and kept when the objective did
+            not increase. Needs an objective other than ``"soc"`` and ``soc_slack`` ``None``
+            or 0.
     """
 
     anytime = True
@@ -95,6 +102,7 @@ class LNS(Planner):
         repair_expansion_limit: int | None = 30_000,
         objective: Objective = "soc",
         soc_slack: float | None = None,
+        lexicographic: bool = False,
     ):
         if neighbourhood_size < 2:
             raise ConfigError(f"neighbourhood_size must be >= 2, got {neighbourhood_size}")
@@ -117,6 +125,12 @@ class LNS(Planner):
         self.repair_expansion_limit = repair_expansion_limit
         if soc_slack is not None and not soc_slack >= 0:
             raise ConfigError(f"soc_slack must be >= 0 or None, got {soc_slack}")
+        if lexicographic and (objective == "soc" or soc_slack not in (None, 0)):
+            raise ConfigError(
+                "lexicographic needs an objective other than 'soc' and soc_slack None or 0, "
+                f"got objective={objective!r}, soc_slack={soc_slack!r}"
+            )
+        self.lexicographic = bool(lexicographic)
         self.objective = objective
         self.soc_slack = None if soc_slack is None else float(soc_slack)
         self._cost = resolve_objective(objective)
@@ -155,7 +169,7 @@ class LNS(Planner):
             size = state.iterate(self.heuristics[pick], rng)
             gain = before - state.value if improved(before, state.value) else 0.0
             weights.update(pick, gain, max(size, 1))
-            if gain > 0:
+            if gain > 0 or state.tie_improved:
                 yield state.result()
         state.weights = weights.weights.tolist()
         return state.result()

@@ -83,6 +83,11 @@ class LNSState:
         self.instance, self.model, self.solver = instance, model, solver
         self.timer, self.seed, self.cost = timer, seed, cost
         self.tracker = tracker
+        # lexicographic (planner option): the sum of costs first, the objective among ties
+        self.lex = cost is not None and bool(getattr(planner, "lexicographic", False))
+        self.tie_value: float | None = None  # lex: the objective, None until evaluated
+        self.tie_improved = False  # lex: the last iteration lowered the objective at equal SoC
+        self._stale: set[int] = set()  # lex: robots whose path the tracker was not told yet
         self.n = instance.num_robots
         grid = instance.grid
         self.grid_model = isinstance(model, GridModel)
@@ -128,7 +133,8 @@ class LNSState:
         self.initial_soc = self.soc
         if self.tracker is not None:
             self.tracker.update({i: self._robot_path(i, p) for i, p in enumerate(self.paths)})
-        self.value = self.soc if self.cost is None else self.evaluate()
+        self.value = self.soc if self.cost is None or self.lex else self.evaluate()
+        self.tie_value = self.evaluate() if self.lex else None
         self.initial_value = self.value
         self._best_elapsed = self.timer.elapsed()
 
@@ -152,8 +158,23 @@ class LNSState:
         """The objective of the current paths (from the tracker when there is one)."""
         assert self.cost is not None
         if self.tracker is not None:
+            self._sync()
             return finite_cost(self.tracker.value(), self.lns.objective)
         return plan_cost(self.cost, self.plan(), self.instance)
+
+    def _sync(self) -> None:
+        """Tell the tracker the current paths of the robots it has not been told (lex)."""
+        if self._stale and self.tracker is not None:
+            self.tracker.update({a: self._robot_path(a, self.paths[a]) for a in self._stale})
+        self._stale.clear()
+
+    def objective(self) -> float:
+        """The objective of the current plan (evaluated now if lexicographic and unknown)."""
+        if not self.lex:
+            return self.value
+        if self.tie_value is None:
+            self.tie_value = self.evaluate()
+        return self.tie_value
 
     def at_lower_bound(self) -> bool:
         """Whether the sum of costs objective cannot improve any more."""
@@ -179,6 +200,7 @@ class LNSState:
     def iterate(self, heuristic: str, rng: np.random.Generator) -> int:
         """One destroy-and-repair iteration; returns the neighbourhood size (0 if skipped)."""
         self.iterations += 1
+        self.tie_improved = False
         group = self.neighbourhood(heuristic, rng)
         if len(group) < 2:
             self.counts["skipped"] += 1
@@ -187,7 +209,9 @@ class LNSState:
         for a in group:
             self.table.release(old[a])
         new, status = self._repair(group, old, rng)
-        if status == FOUND and self.cost is not None:
+        if status == FOUND and self.lex:
+            status = self._judge_lex(group, old, new)
+        elif status == FOUND and self.cost is not None:
             status = self._judge(group, old, new)
         if status != FOUND:
             key = "rejected" if status == "worse" else "repair_failed"
@@ -211,7 +235,7 @@ class LNSState:
         the group (no bound when ``soc_slack`` is ``None``).
         """
         budget = sum(p.cost for p in old.values())
-        slack = self.lns.soc_slack if self.cost is not None else 0.0
+        slack = self.lns.soc_slack if self.cost is not None and not self.lex else 0.0
         if slack is not None:
             budget += slack * len(group)
         # the robots still to replan cost at least their shortest distances, so a robot
@@ -241,6 +265,7 @@ class LNSState:
             self.counts["unchanged"] += 1
             self._pending = self.value
             return FOUND
+        current = self.objective()
         for a in group:
             self.paths[a] = new[a]
         if self.tracker is not None:
@@ -248,12 +273,33 @@ class LNSState:
         value = self.evaluate()
         for a in group:
             self.paths[a] = old[a]
-        if value > self.value + improvement_tolerance(self.value):
+        if value > current + improvement_tolerance(current):
             if self.tracker is not None:
                 self.tracker.update({a: self._robot_path(a, old[a]) for a in group})
             return "worse"
         self._pending = value
         return FOUND
+
+    def _judge_lex(self, group: list[int], old: dict[int, Any], new: dict[int, Any]) -> str:
+        """Lexicographic: keep a lower sum of costs unevaluated; evaluate a tie (``"found"``).
+
+        The repair is bounded by the old sum of costs, so it is lower or equal. A lower one
+        is kept and its robots marked for the tracker; a tie with changed paths is judged by
+        the objective (:meth:`_judge`), and counts in ``tie_improved`` when it lowered it.
+        """
+        if improved(sum(p.cost for p in old.values()), sum(p.cost for p in new.values())):
+            self._stale.update(group)
+            self.tie_value = None
+            return FOUND
+        if all(same_path(new[a], old[a]) for a in group):
+            self.counts["unchanged"] += 1
+            return FOUND
+        before = self.objective()
+        status = self._judge(group, old, new)
+        if status == FOUND:
+            self.tie_improved = improved(before, self._pending)
+            self.tie_value = self._pending
+        return status
 
     def _adopt(self, group: list[int], old: dict[int, Any], new: dict[int, Any]) -> None:
         before = self.value
@@ -263,9 +309,9 @@ class LNSState:
             self.costs[a] = new[a].cost
             self.visits.add(a, self._cells(new[a]))
         self.soc = float(self.costs.sum())
-        self.value = self.soc if self.cost is None else self._pending
+        self.value = self.soc if self.cost is None or self.lex else self._pending
         self.counts["accepted"] += 1
-        if improved(before, self.value):
+        if improved(before, self.value) or self.tie_improved:
             self.counts["improved"] += 1
             self._best_elapsed = self.timer.elapsed()
 
@@ -275,7 +321,7 @@ class LNSState:
         out: dict[str, Any] = {
             **self.solver.stats(), **self.counts, "iterations": self.iterations,
             "lower_bound": self.lower, "initial_soc": getattr(self, "initial_soc", None),
-            "objective": self.value,
+            "objective": self.objective() if self.paths else self.value,
         }  # fmt: skip
         if self.weights:
             out["weights"] = self.weights

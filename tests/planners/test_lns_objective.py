@@ -84,3 +84,35 @@ def test_soc_slack_bounds_the_repairs():
     assert any(a < b for a, b in zip(socs[None], socs[None][1:]))  # unbounded: it happens
     with pytest.raises(ConfigError, match="soc_slack"):
         get("lns", soc_slack=-1)
+
+
+@pytest.mark.parametrize("model", ["standard", "kinodynamic"])
+def test_lexicographic_sum_of_costs_first_objective_among_ties(model):
+    inst = random_instance(GRID, 12, np.random.default_rng(4))
+    opts = {"max_iterations": 80, "neighbourhood_size": 4, "lexicographic": True}
+    runs = {}
+    for name, objective in (("whole", _weighted), ("tracked", _Tracked())):
+        lns = get("lns", objective=objective, **opts)
+        runs[name] = list(lns.iter_solutions(inst, model=model, time_limit=30, seed=5))
+    keys = [(r.soc, r.stats["objective"]) for r in runs["tracked"]]
+    assert keys == [(r.soc, r.stats["objective"]) for r in runs["whole"]]
+    assert len(keys) >= 2 and all(a > b for a, b in zip(keys, keys[1:]))  # (soc, objective)
+    for r in runs["tracked"]:
+        assert validate(r.plan, inst).valid
+        assert r.stats["objective"] == pytest.approx(_weighted(r.plan, inst))
+
+
+def test_lexicographic_keeps_lower_soc_the_objective_would_reject():
+    inst = random_instance(GRID, 12, np.random.default_rng(0))
+
+    def anti_soc(plan, instance):  # prefers costlier plans
+        return -plan.soc
+
+    opts = {"objective": anti_soc, "max_iterations": 60, "neighbourhood_size": 4}
+    strict = get("lns", soc_slack=0, **opts).solve(inst, time_limit=30, seed=1)
+    lex = get("lns", lexicographic=True, **opts).solve(inst, time_limit=30, seed=1)
+    assert strict.soc == strict.stats["initial_soc"]  # every lower-cost repair rejected
+    assert lex.soc < lex.stats["initial_soc"] and lex.stats["objective"] == -lex.soc
+    for bad in ({"objective": "soc"}, {"objective": anti_soc, "soc_slack": 1}):
+        with pytest.raises(ConfigError, match="lexicographic"):
+            get("lns", lexicographic=True, **bad)
