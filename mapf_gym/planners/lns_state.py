@@ -11,7 +11,10 @@ With the sum of costs as the objective each repair search is bounded by the neig
 old cost (a repair that cannot match it stops inside the search). With another objective
 (any cost of whole plans) the repairs are unbounded and the repaired plan is evaluated: by
 the objective's tracker when it has one (told only the changed robots' paths, see
-:class:`~mapf_gym.planners.objective.TrackedCost`), else whole.
+:class:`~mapf_gym.planners.objective.TrackedCost`), else whole. With ``lexicographic`` the
+sum of costs comes first: repairs are bounded by it, a lower one is kept unevaluated (the
+tracker is told those robots' paths when the objective is next needed), and only repairs of
+equal sum of costs are evaluated.
 """
 
 from __future__ import annotations

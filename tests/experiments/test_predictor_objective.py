@@ -50,3 +50,23 @@ def test_tracker_predicts_as_the_whole_plan(features):
     assert tracker.value() == pytest.approx(model.predict(plans[3], inst))
     with pytest.raises(ConfigError, match="fit or load"):
         AETPredictor(["soc"]).tracker(inst)
+
+
+def test_lexicographic_lns_with_the_predictor_tracks_it_lazily():
+    inst = random_instance(GRID, 6, np.random.default_rng(2))
+    plans = [get("pp").solve(inst, time_limit=10, seed=s).plan for s in range(4)]
+    table = pd.DataFrame([build_adg(p, inst).features() for p in plans])
+    model = AETPredictor(["critical_path_mean"], degree=1).fit(table, 2 * table["soc"])
+    opts = {"lexicographic": True, "max_iterations": 40, "neighbourhood_size": 3}
+    tracked = list(get("lns", objective=model, **opts).iter_solutions(inst, time_limit=30))
+
+    def whole(plan, instance):  # the same model, evaluated on whole plans
+        return model.predict(plan, instance)
+
+    plain = list(get("lns", objective=whole, **opts).iter_solutions(inst, time_limit=30))
+    assert [r.stats["objective"] for r in tracked] == pytest.approx(
+        [r.stats["objective"] for r in plain]
+    )
+    assert [r.soc for r in tracked] == [r.soc for r in plain]
+    for r in tracked:
+        assert r.stats["objective"] == pytest.approx(model.predict(r.plan, inst))
