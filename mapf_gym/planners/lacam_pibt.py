@@ -41,6 +41,21 @@ def _xorshift(state):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
+def sort_by_keys(keys, items, m):  # pragma: no cover - compiled
+    """Sort ``items[:m]`` by ascending ``keys[:m]`` in place (insertion sort: m <= 5)."""
+    for j in range(1, m):
+        kj = keys[j]
+        cj = items[j]
+        i = j - 1
+        while i >= 0 and keys[i] > kj:
+            keys[i + 1] = keys[i]
+            items[i + 1] = items[i]
+            i -= 1
+        keys[i + 1] = kj
+        items[i + 1] = cj
+
+
+@nb.njit(cache=True)
 def _candidates(agent, here, nbr, dist, rng, out_c):  # pragma: no cover - compiled
     """Cells robot ``agent`` may take from ``here``, nearest to its goal first; their count."""
     keys = np.empty(BRANCH, np.float64)
@@ -49,16 +64,7 @@ def _candidates(agent, here, nbr, dist, rng, out_c):  # pragma: no cover - compi
         rng[0] = _xorshift(rng[0])
         tie = (rng[0] >> np.uint64(11)) * (1.0 / 9007199254740992.0)
         keys[j] = dist[agent, out_c[j]] + tie
-    for j in range(1, m):  # insertion sort of at most five cells
-        kj = keys[j]
-        cj = out_c[j]
-        i = j - 1
-        while i >= 0 and keys[i] > kj:
-            keys[i + 1] = keys[i]
-            out_c[i + 1] = out_c[i]
-            i -= 1
-        keys[i + 1] = kj
-        out_c[i + 1] = cj
+    sort_by_keys(keys, out_c, m)
     return m
 
 

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from mapf_gym.planners.lacam_pibt import _xorshift
+from mapf_gym.planners.lacam_pibt import _xorshift, sort_by_keys
 
 #: States per robot and step: forward, turn left, turn right, wait.
 BRANCH = 4
@@ -61,16 +61,7 @@ def _candidates(agent, s, nbr, dist, rng, out):  # pragma: no cover - compiled
         rng[0] = _xorshift(rng[0])
         tie = (rng[0] >> np.uint64(11)) * (0.5 / 9007199254740992.0)
         keys[j] = dist[agent, out[j]] + (0.0 if out[j] == s else 0.25 + tie)
-    for j in range(1, m):  # insertion sort of at most four states
-        kj = keys[j]
-        sj = out[j]
-        i = j - 1
-        while i >= 0 and keys[i] > kj:
-            keys[i + 1] = keys[i]
-            out[i + 1] = out[i]
-            i -= 1
-        keys[i + 1] = kj
-        out[i + 1] = sj
+    sort_by_keys(keys, out, m)
     return m
 
 
