@@ -38,7 +38,7 @@ from mapf_gym.planners.constraints import GridPath
 from mapf_gym.planners.grid_sipp import check_low_level
 from mapf_gym.planners.models import GridModel, MAPFModel
 from mapf_gym.planners.registry import register
-from mapf_gym.planners.search import FOUND, INFEASIBLE, GridSolver
+from mapf_gym.planners.search import FOUND, INFEASIBLE
 
 HEURISTICS = ("none", "cg", "dg", "wdg")
 #: The symmetry-reasoning options of :class:`CBS` (each a bool keyword, default on).
@@ -60,10 +60,8 @@ def reasoning_options(*on: str) -> dict[str, bool]:
 class _PairWeights:
     """WDG edge weights: the extra cost of each conflicting pair, solved by a two-robot CBS."""
 
-    def __init__(
-        self, solver: GridSolver, k: int, node_limit: int, deadline: float, reasoning: dict
-    ):
-        self.low = LowLevel(solver, k, use_cat=False)
+    def __init__(self, low: LowLevel, node_limit: int, deadline: float, reasoning: dict):
+        self.low = LowLevel(low.solver, low.k, use_cat=False, memo=low.memo)
         self.reasoning = reasoning
         self.node_limit = node_limit
         self.deadline = deadline
@@ -149,7 +147,7 @@ class CBS(Planner):
         if early is not None:
             return early
         low = LowLevel(solver, model.k, use_cat=self.cat)
-        pairs = _PairWeights(solver, model.k, self.pair_node_limit, timer.deadline, self.reasoning)
+        pairs = _PairWeights(low, self.pair_node_limit, timer.deadline, self.reasoning)
         search = CBSSearch(
             low, range(n), self.heuristic, self.bypass, self.prioritize,
             pair_weight=pairs if self.heuristic == "wdg" else None, **self.reasoning,
@@ -173,14 +171,14 @@ class CBS(Planner):
     @staticmethod
     def _root_paths(low: LowLevel, n: int, timer: Timer) -> tuple[list[GridPath] | None, str]:
         """Each robot's optimal path, avoiding the earlier ones softly (tie-breaking only)."""
-        paths: dict[int, GridPath] = {}
+        paths: list[GridPath] = []
         for i in range(n):
-            low.sync_soft(paths, i)
+            low.sync_soft(range(i), paths, i)
             path, status = low.plan(i, (), timer.deadline)
             if path is None:
                 return None, status
-            paths[i] = path
-        return [paths[i] for i in range(n)], FOUND
+            paths.append(path)
+        return paths, FOUND
 
     @staticmethod
     def _stats(search: CBSSearch, pairs: _PairWeights, root_soc: int) -> dict[str, Any]:
@@ -192,6 +190,7 @@ class CBS(Planner):
             "lower_bound": search.lower_bound(),
             "root_soc": root_soc,
             "mdds_built": search.low.mdds_built + pairs.low.mdds_built,
+            "mdd_memo_hits": search.low.memo.hits,
             "pair_searches": pairs.searches,
             **{f"{name}_splits": count for name, count in search.symmetry.items()},
             **{f"pair_{name}_splits": count for name, count in pairs.symmetry.items()},

@@ -17,13 +17,17 @@ and an admissible heuristic (Felner et al. 2018; Li et al. 2019):
   path replaces the parent's and no children are added;
 * **heuristic**: a vertex cover of the cardinal conflict graph (CG), of the dependency graph
   (DG, joint MDDs) or of the weighted dependency graph (WDG, pairs solved by a two-robot CBS),
-  computed lazily when a node is first selected (then the node is re-queued).
+  computed lazily when a node is first selected (then the node is re-queued). It is
+  incremental, as in CBSH2: an edge weight depends only on its two robots' paths and
+  constraints, so a child keeps its parent's edges between robots it did not replan and
+  computes only the edges of the replanned robot.
 
 Robots are local indices ``0..m-1`` of ``agents`` (global robot ids for the solver).
 """
 
 from __future__ import annotations
 
+import bisect
 import heapq
 import itertools
 import time
@@ -36,9 +40,11 @@ from mapf_gym.planners.cbs_heuristics import weighted_vertex_cover
 from mapf_gym.planners.cbs_lowlevel import LowLevel
 from mapf_gym.planners.cbs_reasoning import EDGE, VERTEX, Branches, Constraint, target_split
 from mapf_gym.planners.cbs_rectangle import rectangle_split
-from mapf_gym.planners.conflicts import Conflict, ConflictIndex, find_conflicts
+from mapf_gym.planners.conflict_index import ConflictIndex
+from mapf_gym.planners.conflicts import Conflict, find_conflicts
 from mapf_gym.planners.constraints import GridPath
-from mapf_gym.planners.mdd import MDD, dependent, is_cardinal_edge, is_cardinal_vertex
+from mapf_gym.planners.mdd import MDD, is_cardinal_edge, is_cardinal_vertex
+from mapf_gym.planners.mdd_joint import dependent
 from mapf_gym.planners.search import FOUND, INFEASIBLE
 
 __all__ = ["CBSSearch", "LowLevel", "Node", "split"]
@@ -65,6 +71,12 @@ class Node:
     h_done: bool = False
     mdds: dict[int, MDD | None] = field(default_factory=dict)
     types: dict[Conflict, int] = field(default_factory=dict)
+    edges: dict[tuple[int, int], int] = field(default_factory=dict)  # heuristic edge weights
+
+
+def _order(c: Conflict) -> tuple:
+    """Sort key of a node's conflicts: earliest first, then robots, kind and place."""
+    return (c.time, c.a, c.b, c.kind, c.cell, c.cell2, c.t_a)
 
 
 def split(conflict: Conflict, k: int) -> list[tuple[int, Constraint]]:
@@ -148,15 +160,12 @@ class CBSSearch:
         """Least ``f`` in the open list (a lower bound on the optimal sum of costs)."""
         return self.open[0][0] if self.open else -1
 
-    def _global_paths(self, node: Node) -> dict[int, GridPath]:
-        return {self.agents[i]: p for i, p in enumerate(node.paths)}
-
     def child(
         self, node: Node, agent: int, new: tuple[Constraint, ...], deadline: float | None
     ) -> tuple[Node | None, str]:
         """Replan local robot ``agent`` with ``new`` constraints: ``(child or None, status)``."""
         cons = node.cons[agent] + new
-        self.low.sync_soft(self._global_paths(node), self.agents[agent])
+        self.low.sync_soft(self.agents, node.paths, self.agents[agent])
         path, status = self.low.plan(self.agents[agent], cons, deadline)
         if path is None:
             return None, status
@@ -165,12 +174,14 @@ class CBSSearch:
         all_cons = list(node.cons)
         all_cons[agent] = cons
         g = node.g - node.paths[agent].arrival + path.arrival
-        conflicts = [c for c in node.conflicts if agent not in (c.a, c.b)]
-        conflicts.extend(self._conflicts_of(paths, agent))
-        conflicts.sort(key=lambda c: (c.time, c.a, c.b, c.kind, c.cell, c.cell2, c.t_a))
+        conflicts = [c for c in node.conflicts if c.a != agent and c.b != agent]
+        for c in self._conflicts_of(paths, agent):  # the rest stays sorted: insert the new
+            bisect.insort(conflicts, c, key=_order)
         kid = Node(paths, all_cons, g, max(node.f, g), conflicts, node.depth + 1)
-        kid.mdds = {a: m for a, m in node.mdds.items() if a != agent}
-        kid.types = {c: t for c, t in node.types.items() if agent not in (c.a, c.b)}
+        kid.mdds = node.mdds.copy()
+        kid.mdds.pop(agent, None)
+        kid.types = {c: t for c, t in node.types.items() if c.a != agent and c.b != agent}
+        kid.edges = {e: w for e, w in node.edges.items() if agent not in e}
         return kid, status
 
     def _conflicts_of(self, paths: list[GridPath], agent: int) -> list[Conflict]:
@@ -216,25 +227,33 @@ class CBSSearch:
         return max(node.conflicts, key=lambda c: (self.classify(node, c), -c.time))
 
     def compute_h(self, node: Node) -> int:
-        """The node's admissible heuristic (timesteps of extra sum of costs)."""
+        """The node's admissible heuristic (timesteps of extra sum of costs).
+
+        Edge weights already in ``node.edges`` (inherited from the parent for robots it did
+        not replan) are reused; the others are computed and stored there.
+        """
         if self.heuristic == "none" or not node.conflicts:
             return 0
+        known = node.edges
         pairs: dict[tuple[int, int], int] = {}
         for c in node.conflicts:
-            key = (min(c.a, c.b), max(c.a, c.b))
-            pairs[key] = max(pairs.get(key, 0), self.classify(node, c))
-        edges: dict[tuple[int, int], int] = {}
+            key = (c.a, c.b) if c.a < c.b else (c.b, c.a)
+            if key not in known:
+                pairs[key] = max(pairs.get(key, 0), self.classify(node, c))
         for (a, b), best in pairs.items():
-            w = 1 if best == CARDINAL else 0
-            if self.heuristic in ("dg", "wdg") and self.low.k == 0 and not w:
-                w = int(self._dependent(node, a, b))
-            if self.heuristic == "wdg" and w and self.pair_weight is not None:
-                if self.deadline is not None and time.perf_counter() >= self.deadline:
-                    raise _OutOfTime
-                w = max(w, self.pair_weight(node, a, b))
-            if w:
-                edges[(a, b)] = w
-        return weighted_vertex_cover(edges, deadline=self.deadline)
+            known[(a, b)] = self._edge_weight(node, a, b, best)
+        return weighted_vertex_cover(known, deadline=self.deadline)
+
+    def _edge_weight(self, node: Node, a: int, b: int, best: int) -> int:
+        """Heuristic weight of the pair ``a < b`` whose most cardinal conflict is ``best``."""
+        w = 1 if best == CARDINAL else 0
+        if self.heuristic in ("dg", "wdg") and self.low.k == 0 and not w:
+            w = int(self._dependent(node, a, b))
+        if self.heuristic == "wdg" and w and self.pair_weight is not None:
+            if self.deadline is not None and time.perf_counter() >= self.deadline:
+                raise _OutOfTime
+            w = max(w, self.pair_weight(node, a, b))
+        return w
 
     def _dependent(self, node: Node, a: int, b: int) -> bool:
         ma, mb = self.mdd(node, a), self.mdd(node, b)
@@ -339,6 +358,7 @@ class CBSSearch:
         node.paths = kid.paths
         node.conflicts = kid.conflicts
         node.types = kid.types
+        node.edges = kid.edges
         mdd = node.mdds.get(agent)
         node.mdds = dict(kid.mdds)
         if mdd is not None:

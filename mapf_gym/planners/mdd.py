@@ -17,7 +17,8 @@ cell) and the rotation model (a state is a ``(cell, heading)`` pair):
 
 Constraints are negative and on cells: ``vertex[t]`` are cells the robot may not occupy at
 ``t``, ``edge[t]`` are ``(u, v)`` cell moves it may not make from ``t`` to ``t + 1``, and
-``forbid_from[cell] = t0`` forbids ``cell`` at every ``t >= t0``.
+``forbid_from[cell] = t0`` forbids ``cell`` at every ``t >= t0``. Two robots' MDDs are
+searched jointly in :mod:`~mapf_gym.planners.mdd_joint`.
 """
 
 from __future__ import annotations
@@ -300,90 +301,6 @@ def is_cardinal_edge(mdd: MDD, u: int, v: int, t: int) -> bool:
 def classify(cardinal_a: bool, cardinal_b: bool) -> int:
     """Conflict type code: 2 cardinal, 1 semi-cardinal, 0 non-cardinal."""
     return int(cardinal_a) + int(cardinal_b)
-
-
-def dependent(mdd_a: MDD, mdd_b: MDD, succ: np.ndarray, cell_of: np.ndarray) -> bool:
-    """Whether two robots cannot both follow their MDDs without a vertex or swap conflict.
-
-    Searches the joint MDD level by level (the robot that arrives first waits at its goal).
-    Dependent robots need a combined cost above the sum of their current costs (the DG
-    heuristic of Felner et al. 2018, for ``k = 0``). MDD edges are taken as every successor
-    pair between consecutive levels (edge constraints are not re-checked), which can only make
-    robots look independent: the heuristic stays admissible.
-    """
-    return bool(
-        _dependent_kernel(mdd_a.flat, mdd_a.offsets, mdd_b.flat, mdd_b.offsets, succ, cell_of)
-    )
-
-
-@nb.njit(cache=True)
-def _mdd_children(state, t, cost, succ, mark, kids):  # pragma: no cover - compiled
-    """Write the children of ``state`` at MDD level ``t`` into ``kids``; return their count.
-
-    Past the robot's ``cost`` it waits at its goal, so its only child is itself.
-    """
-    if t > cost:
-        kids[0] = state
-        return 1
-    n = 0
-    for j in range(succ.shape[1]):
-        x = succ[state, j]
-        if x >= 0 and mark[x] == t:
-            kids[n] = x
-            n += 1
-    return n
-
-
-@nb.njit(cache=True)
-def _dependent_kernel(fa, oa, fb, ob, succ, cell_of):
-    n_states = succ.shape[0]
-    ca = len(oa) - 2
-    cb = len(ob) - 2
-    horizon = max(ca, cb)
-    pa = fa[:1].copy()
-    pb = fb[:1].copy()
-    if cell_of[pa[0]] == cell_of[pb[0]]:
-        return True
-    mark_a = np.full(n_states, -1, np.int64)
-    mark_b = np.full(n_states, -1, np.int64)
-    kids_a = np.empty(succ.shape[1], np.int64)
-    kids_b = np.empty(succ.shape[1], np.int64)
-    cap = 256
-    codes = np.empty(cap, np.int64)
-    for t in range(1, horizon + 1):
-        if t <= ca:
-            for i in range(oa[t], oa[t + 1]):
-                mark_a[fa[i]] = t
-        if t <= cb:
-            for i in range(ob[t], ob[t + 1]):
-                mark_b[fb[i]] = t
-        n = 0
-        for p in range(len(pa)):
-            sa = pa[p]
-            sb = pb[p]
-            na = _mdd_children(sa, t, ca, succ, mark_a, kids_a)
-            nbk = _mdd_children(sb, t, cb, succ, mark_b, kids_b)
-            for i in range(na):
-                a2 = kids_a[i]
-                for j in range(nbk):
-                    b2 = kids_b[j]
-                    if cell_of[a2] == cell_of[b2]:
-                        continue
-                    if cell_of[a2] == cell_of[sb] and cell_of[b2] == cell_of[sa]:
-                        continue
-                    if n == cap:
-                        cap *= 2
-                        bigger = np.empty(cap, np.int64)
-                        bigger[:n] = codes[:n]
-                        codes = bigger
-                    codes[n] = a2 * n_states + b2
-                    n += 1
-        if n == 0:
-            return True
-        u = np.unique(codes[:n])
-        pa = u // n_states
-        pb = u % n_states
-    return False
 
 
 def state_graph(nbr: np.ndarray, rotation: bool = False) -> tuple[np.ndarray, np.ndarray]:

@@ -30,7 +30,8 @@ from mapf_gym.errors import ConfigError
 from mapf_gym.maps.grid import GridMap
 from mapf_gym.maps.instance import Instance
 from mapf_gym.plan.types import Plan, RobotPath
-from mapf_gym.planners.conflicts import Conflict, ConflictIndex, conflict_pairs, find_conflicts
+from mapf_gym.planners.conflict_index import ConflictIndex
+from mapf_gym.planners.conflicts import Conflict, conflict_pairs, find_conflicts
 from mapf_gym.planners.registry import Registry
 from mapf_gym.planners.search import GridSolver, SingleAgentSolver
 from mapf_gym.planners.stop import check_deadline

@@ -2,7 +2,8 @@
 
 import numpy as np
 
-from mapf_gym.planners.conflicts import Conflict, ConflictIndex, find_conflicts
+from mapf_gym.planners.conflict_index import ConflictIndex
+from mapf_gym.planners.conflicts import Conflict, find_conflicts
 
 
 def _random_path(rng, width, height):

@@ -7,11 +7,11 @@ from mapf_gym.maps.grid import GridMap
 from mapf_gym.planners.heuristics import DistanceCache
 from mapf_gym.planners.mdd import (
     build_mdd,
-    dependent,
     is_cardinal_edge,
     is_cardinal_vertex,
     state_graph,
 )
+from mapf_gym.planners.mdd_joint import dependent
 
 
 def _graph(rows, rotation):

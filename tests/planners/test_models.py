@@ -16,7 +16,8 @@ from mapf_gym.planners import (
     get,
     get_model,
 )
-from mapf_gym.planners.conflicts import ConflictIndex, find_conflicts, first_conflict
+from mapf_gym.planners.conflict_index import ConflictIndex
+from mapf_gym.planners.conflicts import find_conflicts, first_conflict
 from mapf_gym.planners.constraints import GridPath
 
 GRID = GridMap.from_ascii(

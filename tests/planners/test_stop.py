@@ -86,7 +86,7 @@ def test_sigint_ends_a_running_kernel_with_keyboard_interrupt():
 
 SCAN = """
 import numpy as np
-from mapf_gym.planners.conflicts import ConflictIndex
+from mapf_gym.planners.conflict_index import ConflictIndex
 
 n, k = {n}, 1024
 index = ConflictIndex(n, k, np.arange(n))
