@@ -9,7 +9,9 @@ admissible heuristics below (option ``heuristic``):
   robots is weighted by the extra cost of its optimal two-robot solution under the node's
   constraints, found by a small CBS (memoised per pair and constraint sets; a pair search that
   exceeds ``pair_node_limit`` nodes uses its lower bound instead, still admissible). The
-  least-weight vertex cover is the heuristic. Strongest, and the one CBSH2 recommends.
+  least-weight vertex cover is the heuristic. Strongest, and the one CBSH2 recommends. For
+  ``k = 0`` only cardinal or dependent pairs (joint MDDs) are solved; for ``k > 0`` every
+  conflicting pair is (no joint-MDD test covers k-robust conflicts).
 * ``"dg"``: dependency graph (joint MDDs, ``k = 0``), cheaper per node, weaker;
 * ``"cg"``: cardinal conflict graph only; ``"none"``: plain ICBS ordering.
 

@@ -245,11 +245,17 @@ class CBSSearch:
         return weighted_vertex_cover(known, deadline=self.deadline)
 
     def _edge_weight(self, node: Node, a: int, b: int, best: int) -> int:
-        """Heuristic weight of the pair ``a < b`` whose most cardinal conflict is ``best``."""
+        """Heuristic weight of the pair ``a < b`` whose most cardinal conflict is ``best``.
+
+        WDG solves the pair when it is cardinal or dependent (``k = 0``: the joint MDD says
+        whether an independent pair exists, so the others weigh 0), and every conflicting
+        pair for ``k > 0``, where no joint-MDD test exists.
+        """
         w = 1 if best == CARDINAL else 0
         if self.heuristic in ("dg", "wdg") and self.low.k == 0 and not w:
             w = int(self._dependent(node, a, b))
-        if self.heuristic == "wdg" and w and self.pair_weight is not None:
+        wdg = self.heuristic == "wdg" and self.pair_weight is not None
+        if wdg and (w or self.low.k > 0):
             if self.deadline is not None and time.perf_counter() >= self.deadline:
                 raise _OutOfTime
             w = max(w, self.pair_weight(node, a, b))
