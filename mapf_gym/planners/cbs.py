@@ -33,6 +33,7 @@ from __future__ import annotations
 from typing import Any
 
 from mapf_gym.errors import ConfigError
+from mapf_gym.maps.grid import GridMap
 from mapf_gym.maps.instance import Instance
 from mapf_gym.planners.base import Planner, PlanResult, Timer
 from mapf_gym.planners.cbs_core import CBSSearch, LowLevel, Node
@@ -40,7 +41,7 @@ from mapf_gym.planners.constraints import GridPath
 from mapf_gym.planners.grid_sipp import check_low_level
 from mapf_gym.planners.models import GridModel, MAPFModel
 from mapf_gym.planners.registry import register
-from mapf_gym.planners.search import FOUND, INFEASIBLE
+from mapf_gym.planners.search import FOUND, INFEASIBLE, GridSolver
 
 HEURISTICS = ("none", "cg", "dg", "wdg")
 #: The symmetry-reasoning options of :class:`CBS` (each a bool keyword, default on).
@@ -62,7 +63,7 @@ def reasoning_options(*on: str) -> dict[str, bool]:
 class _PairWeights:
     """WDG edge weights: the extra cost of each conflicting pair, solved by a two-robot CBS."""
 
-    def __init__(self, low: LowLevel, node_limit: int, deadline: float, reasoning: dict):
+    def __init__(self, low: LowLevel, node_limit: int, deadline: float | None, reasoning: dict):
         self.low = LowLevel(low.solver, low.k, use_cat=False, memo=low.memo)
         self.reasoning = reasoning
         self.node_limit = node_limit
@@ -139,6 +140,20 @@ class CBS(Planner):
         self.reasoning = {
             "target": bool(target), "corridor": bool(corridor), "rectangle": bool(rectangle)
         }  # fmt: skip
+
+    def warm_up(self) -> None:
+        """Run a tiny CBS so its kernels (MDDs, joint MDDs, constraints) load before the clock.
+
+        The kernels take the same array types on both grid models, so one run loads them all.
+        """
+        grid = GridMap.from_ascii("....\n.@..\n....")
+        inst = Instance(grid, [[0, 0], [3, 0]], [[3, 0], [0, 0]])
+        low = LowLevel(GridSolver(inst, low_level=self.low_level), 0)
+        pairs = _PairWeights(low, 8, None, self.reasoning)
+        search = CBSSearch(low, range(2), "wdg", pair_weight=pairs, **self.reasoning)
+        pairs.agents = search.agents
+        search.root([low.plan(i, (), None)[0] for i in range(2)])
+        search.run(None, node_limit=50)
 
     def run(self, instance: Instance, model: MAPFModel, timer: Timer, seed: int) -> PlanResult:
         """Search for an optimal plan until the time limit."""
