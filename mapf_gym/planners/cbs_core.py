@@ -138,6 +138,7 @@ class CBSSearch:
         self.expanded = 0
         self.bypasses = 0
         self._dep: dict[tuple, bool] = {}
+        self._covers: dict[tuple, int] = {}  # vertex-cover memo per component
         self.deadline: float | None = None
 
     # ---------------------------------------------------------------- nodes
@@ -242,7 +243,7 @@ class CBSSearch:
                 pairs[key] = max(pairs.get(key, 0), self.classify(node, c))
         for (a, b), best in pairs.items():
             known[(a, b)] = self._edge_weight(node, a, b, best)
-        return weighted_vertex_cover(known, deadline=self.deadline)
+        return weighted_vertex_cover(known, deadline=self.deadline, memo=self._covers)
 
     def _edge_weight(self, node: Node, a: int, b: int, best: int) -> int:
         """Heuristic weight of the pair ``a < b`` whose most cardinal conflict is ``best``.

@@ -21,6 +21,8 @@ from collections.abc import Iterable, Mapping
 MAX_EXACT = 16
 #: Branch-and-bound nodes per component before falling back to the matching bound.
 EXACT_BUDGET = 5000
+#: Component covers memoised before the memo is emptied.
+COVER_MEMO_SIZE = 65536
 
 
 def _components(edges: Mapping[tuple[int, int], int]) -> list[list[int]]:
@@ -123,6 +125,7 @@ def weighted_vertex_cover(
     edges: Mapping[tuple[int, int], int],
     max_exact: int = MAX_EXACT,
     deadline: float | None = None,
+    memo: dict[tuple, int] | None = None,
 ) -> int:
     """Least total weight of an edge-weighted vertex cover (see module doc).
 
@@ -131,6 +134,8 @@ def weighted_vertex_cover(
         max_exact: components with more robots use the matching bound.
         deadline: ``time.perf_counter()`` time after which the remaining components use the
             matching bound.
+        memo: a dict the caller keeps across calls: component edges -> cover weight (a CBS
+            search passes one, since its nodes share most components with their parents).
 
     Returns:
         A lower bound on the extra sum of costs (exact cover size when every component is small).
@@ -154,9 +159,27 @@ def weighted_vertex_cover(
         if len(comp) > max_exact or late:
             total += _matching_bound(sub)
             continue
-        exact = _exact_weighted(comp, sub, EXACT_BUDGET)
-        total += _matching_bound(sub) if exact is None else exact
+        total += _component_cover(comp, sub, memo)
     return total
+
+
+def _component_cover(
+    comp: list[int], sub: dict[tuple[int, int], int], memo: dict[tuple, int] | None
+) -> int:
+    """Exact cover weight of one component (matching bound past the budget), memoised.
+
+    CBS children share most components with their parent, so most calls are memo hits.
+    """
+    key = tuple(sorted(sub.items())) if memo is not None else ()
+    found = memo.get(key) if memo is not None else None
+    if found is None:
+        exact = _exact_weighted(comp, sub, EXACT_BUDGET)
+        found = _matching_bound(sub) if exact is None else exact
+        if memo is not None:
+            if len(memo) >= COVER_MEMO_SIZE:
+                memo.clear()
+            memo[key] = found
+    return found
 
 
 def vertex_cover(edges: Iterable[tuple[int, int]], max_exact: int = MAX_EXACT) -> int:

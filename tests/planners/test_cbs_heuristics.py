@@ -38,3 +38,14 @@ def test_cover_ignores_zero_weights_and_self_loops():
     assert weighted_vertex_cover({(0, 1): 0, (2, 2): 3}) == 0
     assert weighted_vertex_cover({(1, 0): 2, (0, 1): 1}) == 2
     assert vertex_cover([(0, 1), (2, 3), (4, 5)]) == 3
+
+
+def test_cover_memo_gives_the_fresh_answer():
+    rng = np.random.default_rng(7)
+    memo = {}
+    for _ in range(20):
+        edges = {(a, b): int(rng.integers(1, 3)) for a, b in itertools.combinations(range(6), 2)
+                 if rng.random() < 0.4}  # fmt: skip
+        edges[(10, 11)] = 2  # a component every call shares: memoised after the first
+        assert weighted_vertex_cover(edges, memo=memo) == weighted_vertex_cover(edges)
+    assert ((((10, 11), 2),), 2) in memo.items()
