@@ -52,6 +52,7 @@ def sweep(args, folder: Path, map_name: str, model: str, variant: str) -> dict[i
                           for x in ("target", "corridor", "rectangle"))  # fmt: skip
         print(f"  {map_name:24s} {model:9s} k={args.k} {variant:9s} agents {n:4d}: "
               f"{res.status:8s} {res.runtime:6.2f} s nodes {st['high_level_nodes']} "
+              f"({st['high_level_nodes'] / max(res.runtime, 1e-9):.0f}/s) "
               f"lb {st['lower_bound']} splits {splits}", flush=True)  # fmt: skip
         if res.status != "solved":
             break
