@@ -9,7 +9,9 @@ admissible heuristics below (option ``heuristic``):
   robots is weighted by the extra cost of its optimal two-robot solution under the node's
   constraints, found by a small CBS (memoised per pair and constraint sets; a pair search that
   exceeds ``pair_node_limit`` nodes uses its lower bound instead, still admissible). The
-  least-weight vertex cover is the heuristic. Strongest, and the one CBSH2 recommends.
+  least-weight vertex cover is the heuristic. Strongest, and the one CBSH2 recommends. For
+  ``k = 0`` only cardinal or dependent pairs (joint MDDs) are solved; for ``k > 0`` every
+  conflicting pair is (no joint-MDD test covers k-robust conflicts).
 * ``"dg"``: dependency graph (joint MDDs, ``k = 0``), cheaper per node, weaker;
 * ``"cg"``: cardinal conflict graph only; ``"none"``: plain ICBS ordering.
 
@@ -31,6 +33,7 @@ from __future__ import annotations
 from typing import Any
 
 from mapf_gym.errors import ConfigError
+from mapf_gym.maps.grid import GridMap
 from mapf_gym.maps.instance import Instance
 from mapf_gym.planners.base import Planner, PlanResult, Timer
 from mapf_gym.planners.cbs_core import CBSSearch, LowLevel, Node
@@ -60,10 +63,8 @@ def reasoning_options(*on: str) -> dict[str, bool]:
 class _PairWeights:
     """WDG edge weights: the extra cost of each conflicting pair, solved by a two-robot CBS."""
 
-    def __init__(
-        self, solver: GridSolver, k: int, node_limit: int, deadline: float, reasoning: dict
-    ):
-        self.low = LowLevel(solver, k, use_cat=False)
+    def __init__(self, low: LowLevel, node_limit: int, deadline: float | None, reasoning: dict):
+        self.low = LowLevel(low.solver, low.k, use_cat=False, memo=low.memo)
         self.reasoning = reasoning
         self.node_limit = node_limit
         self.deadline = deadline
@@ -140,6 +141,20 @@ class CBS(Planner):
             "target": bool(target), "corridor": bool(corridor), "rectangle": bool(rectangle)
         }  # fmt: skip
 
+    def warm_up(self) -> None:
+        """Run a tiny CBS so its kernels (MDDs, joint MDDs, constraints) load before the clock.
+
+        The kernels take the same array types on both grid models, so one run loads them all.
+        """
+        grid = GridMap.from_ascii("....\n.@..\n....")
+        inst = Instance(grid, [[0, 0], [3, 0]], [[3, 0], [0, 0]])
+        low = LowLevel(GridSolver(inst, low_level=self.low_level), 0)
+        pairs = _PairWeights(low, 8, None, self.reasoning)
+        search = CBSSearch(low, range(2), "wdg", pair_weight=pairs, **self.reasoning)
+        pairs.agents = search.agents
+        search.root([low.plan(i, (), None)[0] for i in range(2)])
+        search.run(None, node_limit=50)
+
     def run(self, instance: Instance, model: MAPFModel, timer: Timer, seed: int) -> PlanResult:
         """Search for an optimal plan until the time limit."""
         if model.name == "kinodynamic":
@@ -155,7 +170,7 @@ class CBS(Planner):
         if early is not None:
             return early
         low = LowLevel(solver, model.k, use_cat=self.cat)
-        pairs = _PairWeights(solver, model.k, self.pair_node_limit, timer.deadline, self.reasoning)
+        pairs = _PairWeights(low, self.pair_node_limit, timer.deadline, self.reasoning)
         search = CBSSearch(
             low, range(n), self.heuristic, self.bypass, self.prioritize,
             pair_weight=pairs if self.heuristic == "wdg" else None, **self.reasoning,
@@ -179,14 +194,14 @@ class CBS(Planner):
     @staticmethod
     def _root_paths(low: LowLevel, n: int, timer: Timer) -> tuple[list[GridPath] | None, str]:
         """Each robot's optimal path, avoiding the earlier ones softly (tie-breaking only)."""
-        paths: dict[int, GridPath] = {}
+        paths: list[GridPath] = []
         for i in range(n):
-            low.sync_soft(paths, i)
+            low.sync_soft(range(i), paths, i)
             path, status = low.plan(i, (), timer.deadline)
             if path is None:
                 return None, status
-            paths[i] = path
-        return [paths[i] for i in range(n)], FOUND
+            paths.append(path)
+        return paths, FOUND
 
     @staticmethod
     def _stats(search: CBSSearch, pairs: _PairWeights, root_soc: int) -> dict[str, Any]:
@@ -198,6 +213,7 @@ class CBS(Planner):
             "lower_bound": search.lower_bound(),
             "root_soc": root_soc,
             "mdds_built": search.low.mdds_built + pairs.low.mdds_built,
+            "mdd_memo_hits": search.low.memo.hits,
             "pair_searches": pairs.searches,
             **{f"{name}_splits": count for name, count in search.symmetry.items()},
             **{f"pair_{name}_splits": count for name, count in pairs.symmetry.items()},
