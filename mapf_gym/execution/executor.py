@@ -37,18 +37,20 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from mapf_gym.adg.tracker_kernels import K_RELEASED_END
 from mapf_gym.aliases import HEADING_ANGLES
 from mapf_gym.errors import ConfigError, ExecutionError
 from mapf_gym.execution import kernels as K
 from mapf_gym.execution.hook import PolicyInput
 from mapf_gym.execution.latency import LatencyQueue, has_latency
+from mapf_gym.execution.loading import PlanArrays
 from mapf_gym.execution.observe import ExecutorState
 from mapf_gym.execution.profile import Profile
-from mapf_gym.execution.recording import TrajectoryRecorder
-from mapf_gym.execution.segments import MOVE, check_actions, straight_runs
-from mapf_gym.execution.setup import controller_modes, default_max_time, kernel_params, world_for
-from mapf_gym.execution.stall import StallClock, describe_stall, off_goal, unfinish
+from mapf_gym.execution.setup import (
+    check_options,
+    controller_modes,
+    world_for,
+)
+from mapf_gym.execution.stall import describe_stall, unfinish
 from mapf_gym.execution.warmup import warm_up_kernels
 from mapf_gym.seeding import np_random
 
@@ -59,7 +61,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from mapf_gym.sim.uncertainty import Uncertainty
 
 
-class ADGExecutor(PolicyInput, ExecutorState):
+class ADGExecutor(PlanArrays, PolicyInput, ExecutorState):
     """Executes an ADG in a world, one control step per :meth:`step`.
 
     Implements the :class:`~mapf_gym.execution.protocol.Executor` protocol.
@@ -140,15 +142,7 @@ class ADGExecutor(PolicyInput, ExecutorState):
         uncertainty = world.uncertainty
         if uncertainty is not None and rng is None:
             raise ConfigError("an uncertainty model needs an explicit rng")
-        if not stall_time > 0 or not stall_distance > 0:
-            raise ConfigError(
-                f"stall_time and stall_distance must be positive, got {stall_time}, "
-                f"{stall_distance}"
-            )
-        if record_rate is not None and not record_rate > 0:
-            raise ConfigError(f"record_rate must be positive, got {record_rate}")
-        if max_time is not None and not max_time > 0:
-            raise ConfigError(f"max_time must be positive, got {max_time}")
+        check_options(stall_time, stall_distance, overshoot_tolerance, record_rate, max_time)
         if int(controller.num_robots) != int(adg.num_robots):
             raise ConfigError(
                 f"the controller is for {controller.num_robots} robots but the ADG has "
@@ -159,8 +153,6 @@ class ADGExecutor(PolicyInput, ExecutorState):
         self.robot = world.robot
         self.stall_time, self.stall_distance = float(stall_time), float(stall_distance)
         self.overshoot_tolerance = float(overshoot_tolerance)
-        if not self.overshoot_tolerance >= 0:
-            raise ConfigError(f"overshoot_tolerance must be >= 0, got {overshoot_tolerance}")
         self.record_rate = record_rate
         self._max_time_arg = None if max_time is None else float(max_time)
         self._hold_mode, self._turn_mode, self._drive_mode = controller_modes()
@@ -199,38 +191,6 @@ class ADGExecutor(PolicyInput, ExecutorState):
         self._load(adg, controller)
         self.reset(rng)
 
-    def _load(self, adg: ActionGraph, controller: Controller | None = None) -> None:
-        """Set up every per-plan array, the stall clock, the recorder and the time limit."""
-        n = int(adg.num_robots)
-        if controller is not None:
-            self.controller = controller
-        elif int(self.controller.num_robots) != n:
-            old = self.controller  # a MotionController keeps its robot and law
-            extra = {"law": old.law} if hasattr(old, "law") else {}
-            self.controller = type(old)(getattr(old, "robot", self.robot), n, **extra)
-        self.adg = adg
-        self._setup_adg(adg)
-        self._off_goal = off_goal(self._goal_pos, self._goals, self.robot.cell_size)
-        stall_steps = self.stall_time / self.robot.control_dt - 1e-6
-        self._clock = StallClock(self.num_robots, stall_steps)  # policy holds do not count
-        self._recorder = None
-        if self.record_rate is not None:
-            goals = np.floor(self._goal_pos / self.robot.cell_size).astype(np.int64)
-            self._recorder = TrajectoryRecorder(self.record_rate, self.robot.radius, goals)
-        arg = self._max_time_arg
-        self.max_time = (
-            arg
-            if arg is not None
-            else default_max_time(
-                self.robot,
-                self._kind,
-                self._start_pos,
-                self._end_pos,
-                self._robot_of,
-                self.num_robots,
-            )
-        )
-
     def warm_up(self) -> None:
         """Compile the numba kernels of ADG building and execution now (once per process).
 
@@ -238,45 +198,6 @@ class ADGExecutor(PolicyInput, ExecutorState):
         speed; this executor's state is not touched. Kernels are also cached on disk.
         """
         warm_up_kernels(ADGExecutor)
-
-    # ---- set-up -------------------------------------------------------------------------
-
-    def _setup_adg(self, adg: ActionGraph) -> None:
-        self.num_robots = int(adg.num_robots)
-        self._offsets = np.asarray(adg.offsets, dtype=np.int64)
-        self._kind = np.ascontiguousarray(adg.kind, dtype=np.int64)
-        self._heading = np.asarray(adg.heading, dtype=np.int64)
-        self._end_pos = np.asarray(adg.end_pos, dtype=np.float64).reshape(-1, 2)
-        start_pos = self._start_pos = np.asarray(adg.start_pos, dtype=np.float64).reshape(-1, 2)
-        self._start_headings = np.asarray(adg.start_headings, dtype=np.int64)
-        self._goal_pos = np.asarray(adg.goal_pos, dtype=np.float64).reshape(-1, 2)
-        check_actions(
-            self._kind,
-            self._heading,
-            np.asarray(adg.quarter_turns),
-            start_pos,
-            self._end_pos,
-            self._offsets,
-            self._start_headings,
-        )
-        self._robot_of = np.repeat(np.arange(self.num_robots), np.diff(self._offsets))
-        self._run_end = straight_runs(self._kind, self._heading, self._robot_of)
-        self._first = self._offsets[:-1]
-        self._last = self._offsets[1:]
-        counts = np.diff(self._offsets)
-        self._start_positions = self._goal_pos.copy()
-        has = counts > 0
-        self._start_positions[has] = start_pos[self._first[has]]
-        self.tracker = self._make_tracker(adg)  # the releases, fed by the compiled step
-        self._releases = self.tracker.kernel_state
-        self._released_end = self._releases[K_RELEASED_END]
-        self._last_is_move = np.zeros(self.num_robots, dtype=bool)
-        self._last_is_move[has] = self._kind[self._last[has] - 1] == MOVE
-        self._completed = np.zeros(max(len(self._kind), 1), dtype=np.int64)
-        self._no_actions = np.zeros(0, dtype=np.int64)
-        self._params = kernel_params(
-            self.robot, self.stall_distance, self.overshoot_tolerance, self.profile
-        )
 
     def _make_tracker(self, adg: ActionGraph) -> ADGTracker:
         """The release bookkeeping of a plan (executors on other graphs override this)."""

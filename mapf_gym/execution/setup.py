@@ -24,6 +24,30 @@ def controller_modes() -> tuple[int, int, int]:
     return int(ControlMode.HOLD), int(ControlMode.TURN), int(ControlMode.DRIVE)
 
 
+def check_options(
+    stall_time: float,
+    stall_distance: float,
+    overshoot_tolerance: float,
+    record_rate: float | None,
+    max_time: float | None,
+) -> None:
+    """Check the executor's numeric options (seconds, metres, samples per second).
+
+    Raises:
+        ConfigError: naming the first option out of range.
+    """
+    if not stall_time > 0 or not stall_distance > 0:
+        raise ConfigError(
+            f"stall_time and stall_distance must be positive, got {stall_time}, {stall_distance}"
+        )
+    if not overshoot_tolerance >= 0:
+        raise ConfigError(f"overshoot_tolerance must be >= 0, got {overshoot_tolerance}")
+    if record_rate is not None and not record_rate > 0:
+        raise ConfigError(f"record_rate must be positive, got {record_rate}")
+    if max_time is not None and not max_time > 0:
+        raise ConfigError(f"max_time must be positive, got {max_time}")
+
+
 def world_for(world: PhysicsWorld, uncertainty: Uncertainty | None) -> PhysicsWorld:
     """The world to run in: ``world``, or a new World like it carrying ``uncertainty``.
 
