@@ -120,10 +120,6 @@ class _Search:
         goals = self.goals
         return int(np.count_nonzero(((qa >> self.shift) != goals) | ((qb >> self.shift) != goals)))
 
-    def is_goal(self, node: _Node) -> bool:
-        """Whether every robot of ``node``'s configuration is at its goal cell."""
-        return bool(np.array_equal(node.config() >> self.shift, self.goals))
-
     def moves(self, state: int) -> list[int]:
         """The states a robot may take in one step from ``state`` (the wait last)."""
         if self.shift:
@@ -146,7 +142,8 @@ class _Search:
         if not self.open or self.node_limit_hit:
             return False
         node = self.open[-1]
-        if (self.goal is None or node.g < self.goal.g) and self.is_goal(node):
+        # h = 0 exactly at goal configurations (any heading on the rotation model)
+        if node.h == 0 and (self.goal is None or node.g < self.goal.g):
             self.goal = node
         if self.goal is not None and node.g + node.h >= self.goal.g:
             self.open.pop()
