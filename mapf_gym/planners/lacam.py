@@ -334,7 +334,7 @@ class LaCAM(Planner):
             pass
         if std.goal is None:
             return
-        heads = np.array([instance.start_heading(i) for i in range(search.n)], np.int64)
+        heads = search.root.config() & 3  # the start states' headings
         states = schedule_rotation([p.cells for p in std.paths()], heads, search.nbr)
         table = np.stack([np.pad(s, (0, max(map(len, states)) - len(s)), mode="edge")
                           for s in states], axis=1)  # fmt: skip
