@@ -15,8 +15,10 @@ is bounded by the neighbourhood's old sum of costs, as with ``objective="soc"``,
 predicted AET decides among the repairs that pass (ties included). A ``-lex`` objective
 (``aet-lex``, ``aet-cp-lex``) runs the same predictor with ``lexicographic=True``: a repair
 that lowers the sum of costs is kept without evaluating the predictor, which only decides
-among repairs of equal sum of costs. ``--objectives`` picks them (default ``aet aet-cp
-aet-cp-lex``; ``soc`` always runs, as the baseline).
+among repairs of equal sum of costs. ``aet-cp-stall`` is ``aet-cp-lex`` with ``lex_stall``
+(``--lex-stall``, default 2 sweeps): lexicographic until the sum of costs stalls, then the
+objective alone among repairs bounded by the old sum of costs. ``--objectives`` picks them
+(default ``aet aet-cp aet-cp-lex``; ``soc`` always runs, as the baseline).
 
 ``--out FILE`` appends each instance's figures to a JSON-lines file and skips the instances
 already in it (same map, robots and scenario), so a stopped run resumes; the summary covers
@@ -66,9 +68,11 @@ from mapf_gym.sim import RandomDelay
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "movingai"
 MAPS = ("warehouse-10-20-10-2-1", "random-64-64-10", "room-64-64-16")
-#: Objective name -> (predictor name, lexicographic).
-OBJECTIVES = {"aet": ("aet", False), "aet-cp": ("aet-cp", False),
-              "aet-lex": ("aet", True), "aet-cp-lex": ("aet-cp", True)}  # fmt: skip
+#: Objective name -> (predictor name, mode): "plain" (``soc_slack``), "lex"
+#: (``lexicographic=True``) or "stall" (lexicographic until the SoC stalls, ``--lex-stall``).
+OBJECTIVES = {"aet": ("aet", "plain"), "aet-cp": ("aet-cp", "plain"),
+              "aet-lex": ("aet", "lex"), "aet-cp-lex": ("aet-cp", "lex"),
+              "aet-cp-stall": ("aet-cp", "stall")}  # fmt: skip
 
 
 def fit_predictors(args: argparse.Namespace, work: Path) -> tuple[Path, Path]:
@@ -116,9 +120,11 @@ def lns_options(name: str, predictors: dict, args: argparse.Namespace) -> dict:
     """The LNS options of objective ``name`` (``soc`` or a key of :data:`OBJECTIVES`)."""
     if name == "soc":
         return {}
-    pred, lex = OBJECTIVES[name]
-    if lex:
+    pred, mode = OBJECTIVES[name]
+    if mode == "lex":
         return {"objective": predictors[pred], "lexicographic": True}
+    if mode == "stall":
+        return {"objective": predictors[pred], "lexicographic": True, "lex_stall": args.lex_stall}
     return {"objective": predictors[pred], "soc_slack": args.soc_slack}
 
 
@@ -132,7 +138,8 @@ def run_all(inst, predictors: dict, args: argparse.Namespace) -> dict[str, dict]
             out[name] = {"status": res.status}
             continue
         row = {"status": res.status, "soc": res.soc, "iterations": res.stats["iterations"],
-               "unchanged": res.stats["unchanged"], "runtime": res.runtime}  # fmt: skip
+               "unchanged": res.stats["unchanged"], "runtime": res.runtime,
+               "switched_at": res.stats.get("switched_at")}  # fmt: skip
         out[name] = row | measure(res.plan, inst, predictors, args)
     return out
 
@@ -193,8 +200,9 @@ def line(m: str, n: int, s: int, r: dict) -> str:
             continue
         bad = f" exec {x['exec_bad']}" if x["exec_bad"] else ""
         preds = " ".join(f"{k} {v:.2f}" for k, v in x.items() if k.startswith("pred_"))
+        switch = "" if x.get("switched_at") is None else f" switched {x['switched_at']}"
         parts.append(f"{name}: soc {x['soc']:.0f} {preds} aet {x['aet']:.2f} "
-                     f"delay {x['aet_delay']:.2f} it {x['iterations']}{bad}")  # fmt: skip
+                     f"delay {x['aet_delay']:.2f} it {x['iterations']}{switch}{bad}")  # fmt: skip
     return "  ".join(parts)
 
 
@@ -212,6 +220,8 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
         default=0.0,
         help="LNS soc_slack of the predictor objectives (default 0; -1: unbounded)",
     )
+    p.add_argument("--lex-stall", type=float, default=2.0,
+                   help="aet-cp-stall: sweeps without a lower SoC (default 2)")  # fmt: skip
     p.add_argument("--delay-prob", type=float, default=0.02, help="random stops per second")
     p.add_argument("--delay-duration", type=float, default=3.0, help="s per stop")
     p.add_argument("--delay-seeds", nargs="+", type=int, default=[0, 1, 2])

@@ -23,7 +23,7 @@ tests compare them). The sparse ``type2_edges`` and the other critical-path feat
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 
 import numpy as np
 
@@ -42,6 +42,7 @@ UNTRACKED = ("type2_edges", "dependent_robots", "shared_locations", "critical_pa
 TRACKED_FEATURES = tuple(f for f in FEATURES if f not in UNTRACKED)
 # per-robot sums, in the order of IncrementalFeatures._sums' columns
 _SUMS = ("soc", "actions", "moves", "rotations", "waits", "nominal")
+_CYCLE = "the plan's dependencies have a cycle (critical path unbounded)"
 
 
 class IncrementalFeatures:
@@ -79,6 +80,13 @@ class IncrementalFeatures:
         # setting the previous path again (a planner undoing a rejected change) is free
         self._now: dict[int, tuple] = {}
         self._before: dict[int, tuple] = {}
+        # the last evaluated plan: each robot's arrays, every action's chain finish (s),
+        # robot offsets; the next evaluation computes the chains only from the first time
+        # any robot's actions differ from these
+        self._eval: tuple[list, np.ndarray, np.ndarray] | None = None
+        #: chain evaluations without the pair scan, the actions in them, and how many of
+        #: those actions' finishes were reused from the previous evaluation
+        self.stats = {"chain_evaluations": 0, "actions": 0, "reused_actions": 0}
 
     def set_paths(self, paths: Mapping[int, RobotPath]) -> None:
         """Set (or replace) the paths of some robots, given as ``{robot: RobotPath}``.
@@ -123,18 +131,31 @@ class IncrementalFeatures:
         self._sums[r] = sums
         self._missing.discard(r)
 
-    def features(self) -> dict[str, float | int]:
+    def features(self, names: Collection[str] | None = None) -> dict[str, float | int]:
         """The tracked features of the current plan (see :data:`TRACKED_FEATURES`).
 
+        Args:
+            names: the features wanted (default: all tracked). Without
+                ``type2_edges_dense`` and ``conflict_pairs`` the pair scan is skipped and
+                the critical paths are computed again only from the earliest planned time
+                at which some robot's actions differ from the last evaluated plan's.
+
         Raises:
-            ConfigError: some robot's path was never set.
+            ConfigError: some robot's path was never set, or a name is not tracked.
         """
         if self._missing:
             raise ConfigError(f"no path set for robots {sorted(self._missing)[:5]}")
+        names = TRACKED_FEATURES if names is None else tuple(names)
+        bad = [k for k in names if k not in TRACKED_FEATURES]
+        if bad:
+            raise ConfigError(f"features {bad} are not tracked; choose from {TRACKED_FEATURES}")
         n = self.instance.num_robots
         sums = dict(zip(_SUMS, self._sums.sum(axis=0).tolist(), strict=True))
         counts = self._sums[:, 1].astype(np.int64)
-        dense, pairs, chain = self._pair_features(counts)
+        if {"type2_edges_dense", "conflict_pairs"} & set(names):
+            dense, pairs, chain = self._pair_features(counts)
+        else:
+            dense, pairs, chain = 0, 0, self._chain_mean(counts)
         nominal = sums["nominal"] / n if n else 0.0
         out = {
             "soc": sums["soc"],
@@ -151,7 +172,13 @@ class IncrementalFeatures:
             "nominal_time_mean": nominal,
             "dependency_delay_mean": chain - nominal,
         }
-        return {k: out[k] for k in TRACKED_FEATURES}
+        return {k: out[k] for k in names}
+
+    def _arrays(self, counts: np.ndarray) -> tuple[np.ndarray, ...]:
+        """All actions' (start, end, planned time, duration, robot) arrays, robot-major."""
+        start, end, times, dur = (np.concatenate(p) for p in zip(*self._loc, strict=True))
+        robot = np.repeat(np.arange(len(counts), dtype=np.int64), counts)
+        return start, end, times, dur, robot
 
     def _pair_features(self, counts: np.ndarray) -> tuple[int, int, float]:
         """Dense type-2 pairs between robots, conflict pairs and critical_path_mean (s)."""
@@ -160,17 +187,75 @@ class IncrementalFeatures:
         n = len(counts)
         if int(counts.sum()) == 0:
             return 0, 0, 0.0
-        start, end, times, dur = (np.concatenate(p) for p in zip(*self._loc, strict=True))
-        robot = np.repeat(np.arange(n, dtype=np.int64), counts)
+        start, end, times, dur, robot = self._arrays(counts)
         rank, num_ranks = time_ranks(times)
-        grid = self.instance.grid
-        locs = num_locations(grid.width, grid.height)
-        dense, pairs, finish, ok = dense_features(n, locs, num_ranks, robot, start, end, rank, dur)
+        dense, pairs, finish, ok = dense_features(
+            n, self._num_locs(), num_ranks, robot, start, end, rank, dur
+        )
         if not ok:
-            raise ADGCycleError("the plan's dependencies have a cycle (critical path unbounded)")
-        last = np.cumsum(counts) - 1
-        robot_finish = np.where(counts > 0, finish[np.maximum(last, 0)], 0.0)
-        return int(dense), int(pairs), float(robot_finish.mean())
+            raise ADGCycleError(_CYCLE)
+        return int(dense), int(pairs), self._finish_mean(finish, counts)
+
+    def _chain_mean(self, counts: np.ndarray) -> float:
+        """critical_path_mean (s), the chains computed from the first changed time on."""
+        from mapf_gym.adg.incremental_kernels import chain_finish
+
+        if int(counts.sum()) == 0:
+            return 0.0
+        start, end, times, dur, robot = self._arrays(counts)
+        rank, num_ranks = time_ranks(times)
+        first, finish = self._reused_finish(times, robot, counts, rank, num_ranks)
+        self.stats["chain_evaluations"] += 1
+        self.stats["actions"] += len(times)
+        if first < num_ranks:
+            args = (robot, start, end, rank, dur, first, finish)
+            if not chain_finish(self._num_locs(), num_ranks, *args):
+                raise ADGCycleError(_CYCLE)
+        return self._finish_mean(finish, counts)
+
+    def _reused_finish(self, times, robot, counts, rank, num_ranks) -> tuple[int, np.ndarray]:
+        """The first rank to compute and the finishes (s) reused from the last evaluation."""
+        finish = np.zeros(len(times))
+        if self._eval is None:
+            return 0, finish
+        before, old_finish, old_off = self._eval
+        t0 = min((_first_change(before[r], self._loc[r]) for r in range(len(counts))
+                  if before[r] is not self._loc[r]), default=np.inf)  # fmt: skip
+        later = times >= t0
+        first = int(rank[later].min()) if later.any() else num_ranks
+        keep = np.flatnonzero(~later)
+        off = np.zeros(len(counts) + 1, dtype=np.int64)
+        np.cumsum(counts, out=off[1:])
+        rob = robot[keep]
+        finish[keep] = old_finish[old_off[rob] + keep - off[rob]]
+        self.stats["reused_actions"] += len(keep)
+        return first, finish
+
+    def _finish_mean(self, finish: np.ndarray, counts: np.ndarray) -> float:
+        """Mean over robots of their last action's finish (s); remembers this evaluation."""
+        off = np.zeros(len(counts) + 1, dtype=np.int64)
+        np.cumsum(counts, out=off[1:])
+        self._eval = (list(self._loc), finish, off)
+        robot_finish = np.where(counts > 0, finish[np.maximum(off[1:] - 1, 0)], 0.0)
+        return float(robot_finish.mean())
+
+    def _num_locs(self) -> int:
+        grid = self.instance.grid
+        return num_locations(grid.width, grid.height)
+
+
+def _first_change(old: tuple[np.ndarray, ...], new: tuple[np.ndarray, ...]) -> float:
+    """The earliest planned time from which two action arrays of one robot may differ.
+
+    Both are ``(start, end, planned time, duration)``; the actions before the first index
+    where they differ are the same, and every later action of either starts no earlier.
+    """
+    m = min(len(old[0]), len(new[0]))
+    diff = np.zeros(m, dtype=bool)
+    for a, b in zip(old, new, strict=True):
+        diff |= a[:m] != b[:m]
+    d = int(np.argmax(diff)) if diff.any() else m
+    return min(float(x[2][d]) if d < len(x[2]) else np.inf for x in (old, new))
 
 
 def warm_up() -> None:
@@ -179,6 +264,8 @@ def warm_up() -> None:
     The first call in a process reads numba's cache (about a second).
     """
     from mapf_gym.adg._kernels import dense_features
+    from mapf_gym.adg.incremental_kernels import warm_up_chain
 
     one = np.zeros(1, dtype=np.int64)
     dense_features(1, 1, 1, one, one, one, one, np.zeros(1))
+    warm_up_chain()

@@ -203,6 +203,7 @@ class AETTracker:
         self.features = IncrementalFeatures(instance)
         need = {FEATURE_COLUMNS[f] for f in predictor.features}
         self._whole = not need <= set(TRACKED_FEATURES)
+        self._need = tuple(f for f in TRACKED_FEATURES if f in need)
         self._paths: dict[int, Any] = {}
 
     def update(self, paths: Mapping[int, Any]) -> None:
@@ -219,4 +220,4 @@ class AETTracker:
 
             plan = Plan(tuple(self._paths[i] for i in range(self.instance.num_robots)))
             return self.predictor.predict(plan, self.instance)
-        return self.predictor.predict_features(self.features.features())
+        return self.predictor.predict_features(self.features.features(self._need))

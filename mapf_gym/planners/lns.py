@@ -86,6 +86,12 @@ class LNS(Planner):
             and a repair of equal sum of costs is evaluated and kept when the objective did
             not increase. Needs an objective other than ``"soc"`` and ``soc_slack`` ``None``
             or 0.
+        lex_stall: with ``lexicographic``, switch to the objective alone once the sum of
+            costs has stalled: after this many sweeps in a row without a lower sum of costs
+            (one sweep: ``ceil(robots / neighbourhood_size)`` iterations). From then on the
+            repairs stay bounded by the old sum of costs (as ``soc_slack=0``) and a repair is
+            kept when the objective did not increase; ``stats["switched_at"]`` is the
+            iteration of the switch. ``None`` (default): lexicographic to the end.
     """
 
     anytime = True
@@ -103,6 +109,7 @@ class LNS(Planner):
         objective: Objective = "soc",
         soc_slack: float | None = None,
         lexicographic: bool = False,
+        lex_stall: float | None = None,
     ):
         if neighbourhood_size < 2:
             raise ConfigError(f"neighbourhood_size must be >= 2, got {neighbourhood_size}")
@@ -130,7 +137,10 @@ class LNS(Planner):
                 "lexicographic needs an objective other than 'soc' and soc_slack None or 0, "
                 f"got objective={objective!r}, soc_slack={soc_slack!r}"
             )
+        if lex_stall is not None and not (lexicographic and lex_stall > 0):
+            raise ConfigError(f"lex_stall needs lexicographic=True and > 0, got {lex_stall!r}")
         self.lexicographic = bool(lexicographic)
+        self.lex_stall = None if lex_stall is None else float(lex_stall)
         self.objective = objective
         self.soc_slack = None if soc_slack is None else float(soc_slack)
         self._cost = resolve_objective(objective)
@@ -164,6 +174,7 @@ class LNS(Planner):
         while not timer.expired() and not state.at_lower_bound():
             if self.max_iterations is not None and state.iterations >= self.max_iterations:
                 break
+            state.check_stall()
             pick = weights.choose(rng) if self.adaptive else int(rng.integers(len(weights.weights)))
             before = state.value
             size = state.iterate(self.heuristics[pick], rng)

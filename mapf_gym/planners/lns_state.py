@@ -19,6 +19,7 @@ equal sum of costs are evaluated.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -92,6 +93,12 @@ class LNSState:
         self.tie_improved = False  # lex: the last iteration lowered the objective at equal SoC
         self._stale: set[int] = set()  # lex: robots whose path the tracker was not told yet
         self.n = instance.num_robots
+        # lex_stall: iterations in a row without a lower SoC after which lex switches off
+        stall = getattr(planner, "lex_stall", None) if self.lex else None
+        sweep = -(-self.n // max(int(getattr(planner, "neighbourhood_size", 1)), 1))
+        self.stall_limit = None if stall is None else max(1, math.ceil(stall * sweep))
+        self.since_lower = 0  # lex: iterations since the sum of costs last fell
+        self.switched_at: int | None = None
         grid = instance.grid
         self.grid_model = isinstance(model, GridModel)
         self.neighbours = grid.neighbour_table()
@@ -200,8 +207,26 @@ class LNSState:
             )
         return intersection_neighbourhood(self.neighbours, self.visits, size, rng, self.degree)
 
+    def check_stall(self) -> None:
+        """Lexicographic with ``lex_stall``: switch to the objective alone once SoC stalled.
+
+        The plan's objective becomes the value (evaluated now); later repairs stay bounded by
+        the old sum of costs and are kept when the objective did not increase.
+        """
+        if not self.lex or self.stall_limit is None or self.since_lower < self.stall_limit:
+            return
+        self.value = self.objective()
+        self.lex, self.tie_value, self.tie_improved = False, None, False
+        self.switched_at = self.iterations
+
     def iterate(self, heuristic: str, rng: np.random.Generator) -> int:
         """One destroy-and-repair iteration; returns the neighbourhood size (0 if skipped)."""
+        soc = self.soc
+        size = self._iterate(heuristic, rng)
+        self.since_lower = 0 if improved(soc, self.soc) else self.since_lower + 1
+        return size
+
+    def _iterate(self, heuristic: str, rng: np.random.Generator) -> int:
         self.iterations += 1
         self.tie_improved = False
         group = self.neighbourhood(heuristic, rng)
@@ -238,7 +263,8 @@ class LNSState:
         the group (no bound when ``soc_slack`` is ``None``).
         """
         budget = sum(p.cost for p in old.values())
-        slack = self.lns.soc_slack if self.cost is not None and not self.lex else 0.0
+        plain = self.cost is not None and not self.lex and self.switched_at is None
+        slack = self.lns.soc_slack if plain else 0.0
         if slack is not None:
             budget += slack * len(group)
         # the robots still to replan cost at least their shortest distances, so a robot
@@ -326,6 +352,8 @@ class LNSState:
             "lower_bound": self.lower, "initial_soc": getattr(self, "initial_soc", None),
             "objective": self.objective() if self.paths else self.value,
         }  # fmt: skip
+        if self.stall_limit is not None:
+            out["switched_at"] = self.switched_at
         if self.weights:
             out["weights"] = self.weights
         return out

@@ -9,6 +9,7 @@ from mapf_gym.adg import build_adg
 from mapf_gym.adg.incremental import TRACKED_FEATURES, IncrementalFeatures
 from mapf_gym.errors import ConfigError
 from mapf_gym.maps import GridMap, random_instance
+from mapf_gym.plan import Plan
 from mapf_gym.planners import get
 
 GRID = "\n".join(["........", ".@@..@..", "........", "...@....", "..@.....", "........"])
@@ -52,3 +53,51 @@ def test_missing_paths_and_bad_robots_are_errors():
         tracked.features()
     with pytest.raises(ConfigError, match="out of range"):
         tracked.set_paths({3: plan.paths[0]})
+
+
+class _Checked:
+    """An LNS objective whose tracker checks every value against a fresh ADG build."""
+
+    def __init__(self, names):
+        self.names, self.checked, self.trackers = names, 0, []
+
+    def predict(self, plan, instance):
+        raise AssertionError("the LNS must use the tracker")
+
+    def tracker(self, instance):
+        outer = self
+
+        class Tracker:
+            def __init__(self):
+                self.features = IncrementalFeatures(instance)
+                self.paths = {}
+                outer.trackers.append(self.features)
+
+            def update(self, paths):
+                self.paths.update(paths)
+                self.features.set_paths(paths)
+
+            def value(self):
+                plan = Plan(tuple(self.paths[i] for i in range(instance.num_robots)))
+                fresh = _tracked(build_adg(plan, instance).features())
+                got = self.features.features(outer.names)
+                assert got == {k: fresh[k] for k in outer.names}
+                outer.checked += 1
+                return got["critical_path_mean"]
+
+        return Tracker()
+
+
+@pytest.mark.parametrize("model", ["standard", "rotation", "kinodynamic"])
+def test_chains_from_the_first_change_equal_a_fresh_build_over_lns_repairs(model):
+    grid = GridMap.from_ascii("\n".join(["." * 9] * 3 + ["..@@@@@.."] + ["." * 9] * 3))
+    inst = random_instance(grid, 12, np.random.default_rng(2), random_headings=True)
+    objective = _Checked(("critical_path_mean", "dependency_delay_mean", "makespan"))
+    lns = get("lns", objective=objective, max_iterations=150, neighbourhood_size=3)
+    lns.solve(inst, model=model, time_limit=60, seed=0)
+    stats = objective.trackers[0].stats
+    assert objective.checked >= 20 and stats["chain_evaluations"] == objective.checked
+    # the repairs kept some robots' early actions: their chains were not computed again
+    assert 0 < stats["reused_actions"] < stats["actions"]
+    with pytest.raises(ConfigError, match="not tracked"):
+        objective.trackers[0].features(["critical_path"])

@@ -116,3 +116,44 @@ def test_lexicographic_keeps_lower_soc_the_objective_would_reject():
     for bad in ({"objective": "soc"}, {"objective": anti_soc, "soc_slack": 1}):
         with pytest.raises(ConfigError, match="lexicographic"):
             get("lns", lexicographic=True, **bad)
+
+
+def test_lex_stall_switches_to_the_objective_once_the_soc_stalls():
+    inst = random_instance(GRID, 16, np.random.default_rng(1))
+    opts = {"max_iterations": 150, "neighbourhood_size": 4, "lexicographic": True}
+    runs = [
+        list(get("lns", objective=_weighted, lex_stall=2, **opts).iter_solutions(
+            inst, time_limit=30, seed=5))
+        for _ in range(2)
+    ]  # fmt: skip
+    keys = [[(r.soc, r.stats["objective"]) for r in run] for run in runs]
+    assert keys[0] == keys[1]  # same seed, same plans
+    out = runs[0]
+    switched = out[-1].stats["switched_at"]
+    assert switched is not None and 8 <= switched < 150  # a sweep: 4 iterations of 4 robots
+    assert all(a.soc >= b.soc for a, b in zip(out, out[1:]))  # repairs stay SoC-bounded
+    after = [r.stats["objective"] for r in out if r.stats["iterations"] > switched]
+    assert len(after) >= 3 and all(a > b for a, b in zip(after, after[1:]))
+    for r in out:
+        assert validate(r.plan, inst).valid
+        assert r.stats["objective"] == pytest.approx(_weighted(r.plan, inst))
+    for bad in ({"lex_stall": 1}, {"lexicographic": True, "lex_stall": 0}):
+        with pytest.raises(ConfigError, match="lex_stall"):
+            get("lns", objective=_weighted, **bad)
+
+
+def test_after_the_switch_the_objective_may_reject_a_lower_soc():
+    inst = random_instance(GRID, 12, np.random.default_rng(0))
+
+    def anti_soc(plan, instance):  # prefers costlier plans
+        return -plan.soc
+
+    opts = {"objective": anti_soc, "max_iterations": 120, "neighbourhood_size": 4,
+            "lexicographic": True}  # fmt: skip
+    lex = get("lns", **opts).solve(inst, time_limit=30, seed=1)
+    out = list(get("lns", lex_stall=3, **opts).iter_solutions(inst, time_limit=30, seed=1))
+    final = get("lns", lex_stall=3, **opts).solve(inst, time_limit=30, seed=1)
+    switched = final.stats["switched_at"]
+    assert "switched_at" not in lex.stats and switched is not None
+    assert all(r.stats["iterations"] <= switched for r in out)  # nothing kept after it
+    assert lex.soc < final.soc == out[-1].soc < final.stats["initial_soc"]
