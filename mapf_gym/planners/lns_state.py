@@ -295,6 +295,9 @@ class LNSState:
             self._pending = self.value
             return FOUND
         current = self.objective()
+        # the old paths' RobotPath objects, so that a revert tells the tracker the very
+        # objects it had (a tracker may keep their conversion instead of redoing it)
+        before = {a: self._robot_path(a, old[a]) for a in group} if self.tracker else {}
         for a in group:
             self.paths[a] = new[a]
         if self.tracker is not None:
@@ -304,7 +307,8 @@ class LNSState:
             self.paths[a] = old[a]
         if value > current + improvement_tolerance(current):
             if self.tracker is not None:
-                self.tracker.update({a: self._robot_path(a, old[a]) for a in group})
+                self.tracker.update(before)
+                self._robot_paths.update({a: (old[a], before[a]) for a in group})
             return "worse"
         self._pending = value
         return FOUND
