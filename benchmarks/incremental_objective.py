@@ -5,18 +5,20 @@ An LNS run with a critical-path AET model as its objective (``objective=predicto
 evaluation. The recording is then replayed, alternating, on two fresh
 :class:`~mapf_gym.adg.incremental.IncrementalFeatures`:
 
-* *old*: ``features()``, every tracked feature: the dense-pair and critical-path kernel over
-  the whole plan at each evaluation (what the predictor's tracker did before);
-* *new*: ``features(("critical_path_mean",))``, what the tracker of a model of
-  ``critical_path_mean`` asks for: no pair scan, and the chains computed again only from the
-  earliest planned time at which some robot's actions changed since the last evaluation.
+* *old*: what the predictor's tracker did before: the paths converted by the vectorised
+  :func:`~mapf_gym.adg.actions.plan_actions` and ``features()``, every tracked feature (the
+  dense-pair and critical-path kernel over the whole plan at each evaluation);
+* *new*: the compiled conversion and ``features(("critical_path_mean",))``, what the
+  tracker of a model of ``critical_path_mean`` asks for: no pair scan, and the chains
+  computed again only from the earliest planned time at which some robot's actions changed
+  since the last evaluation.
 
 Both give the same ``critical_path_mean`` at every evaluation (checked). Printed: ms per
-evaluation of each (median over ``--repeats`` replays), their ratio, the share of actions
-whose finish was reused, and the ms per update (the paths' conversion to actions, the same
-code in both). Then, end to end, the LNS iterations in ``--time-limit`` s with a tracker on
-the old path against the predictor's own tracker (same seed, run one after the other, so
-under the same load).
+evaluation and per update (the changed paths' conversion to actions) of each (median over
+``--repeats`` replays), the ratio of their sums per evaluation, and the share of actions
+whose finish was reused. Then, end to end, the LNS iterations in ``--time-limit`` s with a
+tracker on the old path against the predictor's own tracker (same seed, run one after the
+other, so under the same load).
 
 Usage::
 
@@ -42,6 +44,13 @@ DATA = Path(__file__).resolve().parents[2] / "shared" / "movingai"
 NAMES = ("critical_path_mean",)
 
 
+class _OldFeatures(IncrementalFeatures):
+    """:class:`IncrementalFeatures` converting paths by the vectorised ``plan_actions``."""
+
+    def _convert(self, paths, robots):
+        return self._convert_checked(paths, robots)
+
+
 class _Recorded:
     """The predictor as an LNS objective whose tracker records every call."""
 
@@ -61,7 +70,8 @@ class _Tracker:
     """Tells :class:`IncrementalFeatures` the paths; evaluates on the old or the new path."""
 
     def __init__(self, outer: _Recorded, instance):
-        self.outer, self.features = outer, IncrementalFeatures(instance)
+        features = _OldFeatures if outer.full else IncrementalFeatures
+        self.outer, self.features = outer, features(instance)
 
     def update(self, paths) -> None:
         """Set some robots' paths (recorded)."""
@@ -75,9 +85,10 @@ class _Tracker:
         return self.outer.predictor.predict_features(feats)
 
 
-def replay(log: list, instance, names) -> tuple[float, float, list[float], dict]:
+def replay(log: list, instance, old: bool) -> tuple[float, float, list[float], dict]:
     """Seconds in evaluations and in updates, the values, and the tracker's stats."""
-    tracked = IncrementalFeatures(instance)
+    tracked = (_OldFeatures if old else IncrementalFeatures)(instance)
+    names = None if old else NAMES
     t_eval = t_update = 0.0
     values = []
     for entry in log:
@@ -125,17 +136,22 @@ def _compare(log: list, inst, repeats: int) -> None:
     """Replay ``log`` on the old and the new path, alternating; print ms and the ratio."""
     runs: dict[str, list] = {"old": [], "new": []}
     for _ in range(repeats):
-        for name, names in (("old", None), ("new", NAMES)):
-            runs[name].append(replay(log, inst, names))
+        for name in runs:
+            runs[name].append(replay(log, inst, old=name == "old"))
     evals = len(runs["old"][0][2])
+    updates = max(len(log) - evals, 1)
     assert runs["old"][0][2] == runs["new"][0][2], "the two paths disagree"
-    ms = {k: 1e3 * float(np.median([r[0] for r in v])) / evals for k, v in runs.items()}
-    upd = 1e3 * float(np.median([r[1] for r in runs["new"]])) / max(len(log) - evals, 1)
+    ms = {k: [1e3 * float(np.median([r[i] for r in v])) for i in (0, 1)] for k, v in runs.items()}
     stats = runs["new"][0][3]
     reused = stats["reused_actions"] / max(stats["actions"], 1)
-    print(f"per evaluation: old {ms['old']:.2f} ms, new {ms['new']:.2f} ms, "
-          f"speed-up {ms['old'] / ms['new']:.2f}x (same values at all {evals}); finishes "
-          f"reused for {100 * reused:.0f} % of the actions; per update {upd:.2f} ms")  # fmt: skip
+    for k, (e, u) in ms.items():
+        print(f"{k}: {e / evals:.2f} ms per evaluation, {u / updates:.2f} ms per update, "
+              f"{(e + u) / evals:.2f} ms per evaluation with its updates")  # fmt: skip
+    ratio = sum(ms["old"]) / sum(ms["new"])
+    print(f"speed-up {ratio:.2f}x per evaluation with its updates (evaluation alone "
+          f"{ms['old'][0] / ms['new'][0]:.2f}x, updates {ms['old'][1] / ms['new'][1]:.2f}x); "
+          f"same values at all {evals} evaluations; finishes reused for {100 * reused:.0f} % "
+          "of the actions")  # fmt: skip
 
 
 def _end_to_end(predictor: AETPredictor, inst, time_limit: float) -> None:

@@ -16,13 +16,22 @@ cached action arrays of all robots:
   ``nominal_time_mean`` and ``dependency_delay_mean``;
 * ``robots`` and ``makespan``.
 
+``features(names)`` computes only what it is asked for: without ``type2_edges_dense`` and
+``conflict_pairs`` (an objective on ``critical_path_mean``, as the predictor's tracker of a
+critical-path model asks) it skips the pair scan, and computes the chains again only from the
+earliest planned time at which some robot's actions differ from those of the last evaluated
+plan (the finishes of the earlier actions cannot depend on a later action, and are reused);
+each rank is resolved depth first, one visit per action.
+
 The values equal those of ``build_adg(plan, instance).features()`` for the same plan (the
-tests compare them). The sparse ``type2_edges`` and the other critical-path features
-(``critical_path``, ``critical_path_actions``) need the built graph and are not tracked.
+tests compare them, also over the repairs of an LNS run). The sparse ``type2_edges`` and
+the other critical-path features (``critical_path``, ``critical_path_actions``) need the
+built graph and are not tracked.
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Collection, Mapping
 
 import numpy as np
@@ -30,7 +39,7 @@ import numpy as np
 from mapf_gym.adg.actions import num_locations, plan_actions
 from mapf_gym.adg.build import time_ranks
 from mapf_gym.adg.features import FEATURES, nominal_durations
-from mapf_gym.errors import ADGCycleError, ConfigError
+from mapf_gym.errors import ADGCycleError, ConfigError, InvalidPlanError
 from mapf_gym.maps.instance import Instance
 from mapf_gym.plan.types import Plan, RobotPath
 from mapf_gym.robot import RobotModel
@@ -108,19 +117,70 @@ class IncrementalFeatures:
         new = [r for r in robots if r not in known]
         if not new:
             return
+        for r, arrays, sums in self._convert(paths, new):
+            self._store(r, paths[r], arrays, sums)
+
+    def _convert(self, paths: Mapping[int, RobotPath], robots: list[int]) -> list[tuple]:
+        """``(robot, arrays, sums)`` of the given robots' paths (compiled conversion).
+
+        Input the compiled conversion does not take (a path off the map, jumping, going back
+        in time, not at its start) goes to :func:`~mapf_gym.adg.actions.plan_actions`,
+        which raises the error naming it.
+        """
+        from mapf_gym.adg.incremental_kernels import path_actions
+
+        inst, model = self.instance, self.robot_model
+        ps = [paths[r] for r in robots]
+        lengths = np.array([len(p.times) for p in ps], dtype=np.int64)
+        firsts = np.zeros(len(ps), dtype=np.int64)
+        np.cumsum(lengths[:-1], out=firsts[1:])
+        cells = np.concatenate([p.cells for p in ps]).astype(np.int64, copy=False)
+        heads = np.full(len(cells), -1, dtype=np.int64)
+        for k, (r, p) in enumerate(zip(robots, ps, strict=True)):
+            part = slice(firsts[k], firsts[k] + lengths[k])
+            heads[part.start] = inst.start_heading(r)
+            if p.headings is not None:
+                heads[part] = p.headings
+        times = np.concatenate([p.times for p in ps]).astype(np.float64, copy=False)
+        grid = inst.grid
+        ok, off, *acts, costs, moves, turns, waits = path_actions(
+            np.ascontiguousarray(cells[:, 0]), np.ascontiguousarray(cells[:, 1]), times,
+            heads, firsts, lengths, inst.starts[robots].astype(np.int64), grid.width,
+            grid.height, float(grid.cell_size), self.split_moves,
+            model.quarter_turns_time(1), model.max_speed,
+        )  # fmt: skip
+        if not ok:
+            return self._convert_checked(paths, robots)
+        out = []
+        for k, r in enumerate(robots):
+            part = slice(int(off[k]), int(off[k + 1]))
+            arrays = tuple(x[part] for x in acts)
+            sums = (costs[k], len(arrays[0]), moves[k], turns[k], waits[k], arrays[3].sum())
+            out.append((r, arrays, sums))
+        return out
+
+    def _convert_checked(self, paths: Mapping[int, RobotPath], robots: list[int]) -> list:
+        """As :meth:`_convert`, by :func:`~mapf_gym.adg.actions.plan_actions` (its checks)."""
         inst = self.instance
-        hd = None if inst.start_headings is None else inst.start_headings[new]
-        sub = Instance(inst.grid, inst.starts[new], inst.goals[new], hd, inst.name)
-        acts = plan_actions(Plan(tuple(paths[r] for r in new)), sub, self.split_moves)
+        hd = None if inst.start_headings is None else inst.start_headings[robots]
+        sub = Instance(inst.grid, inst.starts[robots], inst.goals[robots], hd, inst.name)
+        try:
+            acts = plan_actions(Plan(tuple(paths[r] for r in robots)), sub, self.split_moves)
+        except InvalidPlanError as exc:  # the messages name robots of the subset: rename
+            renamed = [re.sub(r"^robot (\d+):", lambda m: f"robot {robots[int(m[1])]}:", e)
+                       for e in exc.errors]  # fmt: skip
+            raise InvalidPlanError(renamed) from None
         turns = np.abs(acts.quarter_turns)
         dur = nominal_durations(acts, self.robot_model)
-        for k, r in enumerate(new):
+        out = []
+        for k, r in enumerate(robots):
             part = slice(int(acts.offsets[k]), int(acts.offsets[k + 1]))
             arrays = (acts.start_loc[part], acts.end_loc[part], acts.planned_time[part],
                       dur[part])  # fmt: skip
             sums = (acts.costs[k], len(arrays[0]), acts.moves[k], turns[part].sum(),
                     acts.wait_time[k], dur[part].sum())  # fmt: skip
-            self._store(r, paths[r], arrays, sums)
+            out.append((r, arrays, sums))
+        return out
 
     def _store(self, r: int, path: RobotPath, arrays: tuple, sums: tuple) -> None:
         """Make ``path`` robot ``r``'s current path; its current one becomes the previous."""
@@ -215,21 +275,19 @@ class IncrementalFeatures:
 
     def _reused_finish(self, times, robot, counts, rank, num_ranks) -> tuple[int, np.ndarray]:
         """The first rank to compute and the finishes (s) reused from the last evaluation."""
+        from mapf_gym.adg.incremental_kernels import first_change, reuse_prefix
+
         finish = np.zeros(len(times))
         if self._eval is None:
             return 0, finish
         before, old_finish, old_off = self._eval
-        t0 = min((_first_change(before[r], self._loc[r]) for r in range(len(counts))
+        t0 = min((first_change(*before[r][:3], *self._loc[r][:3]) for r in range(len(counts))
                   if before[r] is not self._loc[r]), default=np.inf)  # fmt: skip
-        later = times >= t0
-        first = int(rank[later].min()) if later.any() else num_ranks
-        keep = np.flatnonzero(~later)
         off = np.zeros(len(counts) + 1, dtype=np.int64)
         np.cumsum(counts, out=off[1:])
-        rob = robot[keep]
-        finish[keep] = old_finish[old_off[rob] + keep - off[rob]]
-        self.stats["reused_actions"] += len(keep)
-        return first, finish
+        first, kept = reuse_prefix(times, rank, robot, off, old_finish, old_off, t0, finish)
+        self.stats["reused_actions"] += int(kept)
+        return min(int(first), num_ranks), finish
 
     def _finish_mean(self, finish: np.ndarray, counts: np.ndarray) -> float:
         """Mean over robots of their last action's finish (s); remembers this evaluation."""
@@ -242,20 +300,6 @@ class IncrementalFeatures:
     def _num_locs(self) -> int:
         grid = self.instance.grid
         return num_locations(grid.width, grid.height)
-
-
-def _first_change(old: tuple[np.ndarray, ...], new: tuple[np.ndarray, ...]) -> float:
-    """The earliest planned time from which two action arrays of one robot may differ.
-
-    Both are ``(start, end, planned time, duration)``; the actions before the first index
-    where they differ are the same, and every later action of either starts no earlier.
-    """
-    m = min(len(old[0]), len(new[0]))
-    diff = np.zeros(m, dtype=bool)
-    for a, b in zip(old, new, strict=True):
-        diff |= a[:m] != b[:m]
-    d = int(np.argmax(diff)) if diff.any() else m
-    return min(float(x[2][d]) if d < len(x[2]) else np.inf for x in (old, new))
 
 
 def warm_up() -> None:

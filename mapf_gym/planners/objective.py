@@ -13,10 +13,10 @@ Pass it as a planner option (``get("lns", objective=...)``).
 An objective that also has ``tracker(instance) -> CostTracker`` (:class:`TrackedCost`; the
 studies' ``AETPredictor`` has one) is evaluated incrementally by ``lns``: the tracker is told
 the paths of the robots each iteration changed and returns the new cost, instead of the
-whole plan being evaluated again (for the AET predictor on 200 robots, about 4 ms instead of
-60 ms per iteration, so that equal planning time gives the search about as many iterations
-as with the sum of costs). An objective's optional ``warm_up()`` is called before the
-planner's clock starts (to load compiled kernels).
+whole plan being evaluated again (for the AET predictor on 200 robots, a few ms instead of
+60 ms per iteration; ``benchmarks/incremental_objective.py`` prints the figures). An
+objective's optional ``warm_up()`` is called before the planner's clock starts (to load
+compiled kernels).
 
 >>> from mapf_gym.maps import GridMap, Instance
 >>> from mapf_gym.planners import get

@@ -7,7 +7,7 @@ import pytest
 
 from mapf_gym.adg import build_adg
 from mapf_gym.adg.incremental import TRACKED_FEATURES, IncrementalFeatures
-from mapf_gym.errors import ConfigError
+from mapf_gym.errors import ConfigError, InvalidPlanError
 from mapf_gym.maps import GridMap, random_instance
 from mapf_gym.plan import Plan
 from mapf_gym.planners import get
@@ -101,3 +101,31 @@ def test_chains_from_the_first_change_equal_a_fresh_build_over_lns_repairs(model
     assert 0 < stats["reused_actions"] < stats["actions"]
     with pytest.raises(ConfigError, match="not tracked"):
         objective.trackers[0].features(["critical_path"])
+
+
+@pytest.mark.parametrize("model", ["standard", "rotation", "kinodynamic"])
+@pytest.mark.parametrize("split", [True, False])
+def test_compiled_conversion_equals_the_vectorised_one(model, split):
+    grid = GridMap.from_ascii(GRID)
+    for seed in range(10):
+        inst = random_instance(grid, 6, np.random.default_rng(seed), random_headings=True)
+        plan = get("pp").solve(inst, model=model, time_limit=10, seed=0).plan
+        if plan is not None:
+            break
+    tracked = IncrementalFeatures(inst, split_moves=split)
+    paths, robots = dict(enumerate(plan.paths)), [0, 2, 3, 5]
+    fast, checked = tracked._convert(paths, robots), tracked._convert_checked(paths, robots)
+    assert [r for r, _, _ in fast] == robots == [r for r, _, _ in checked]
+    for (_, arrays, sums), (_, want, want_sums) in zip(fast, checked, strict=True):
+        assert all(np.array_equal(a, b) and a.dtype == b.dtype for a, b in zip(arrays, want))
+        assert tuple(map(float, sums)) == tuple(map(float, want_sums))
+    assert sum(len(a[0]) for _, a, _ in fast) > 10
+
+
+def test_a_path_off_its_start_still_names_the_robot():
+    grid = GridMap.from_ascii(GRID)
+    inst = random_instance(grid, 3, np.random.default_rng(0))
+    plan = get("pp").solve(inst, time_limit=10, seed=0).plan
+    tracked = IncrementalFeatures(inst)
+    with pytest.raises(InvalidPlanError, match=r"^invalid plan: robot 1: plan starts at"):
+        tracked.set_paths({2: plan.paths[2], 1: plan.paths[0]})
