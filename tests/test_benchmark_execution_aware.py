@@ -30,12 +30,13 @@ def test_execution_aware_runs_every_objective_and_resumes(movingai, tmp_path, ca
     out = tmp_path / "rows.jsonl"
     argv = ["--maps", "random-64-64-10", "--agents", "6", "--scens", "1", "--time-limit", "0.3",
             "--delay-seeds", "0", "--predictor", saved, "--cp-predictor", saved,
-            "--objectives", "aet-cp", "aet-cp-lex", "--data", str(movingai),
+            "--objectives", "aet-cp", "aet-cp-lex", "aet-cp-stall", "--data", str(movingai),
             "--out", str(out)]  # fmt: skip
     bench = _load()
     assert bench.main(argv) == 0
     rows = [json.loads(x) for x in out.read_text().splitlines()]
-    assert len(rows) == 1 and set(rows[0]["results"]) == {"soc", "aet-cp", "aet-cp-lex"}
+    names = {"soc", "aet-cp", "aet-cp-lex", "aet-cp-stall"}
+    assert len(rows) == 1 and set(rows[0]["results"]) == names
     for r in rows[0]["results"].values():
         assert r["exec_bad"] == [] and r["aet"] > 0 and r["soc"] >= 6
     first = capsys.readouterr().out
@@ -43,4 +44,4 @@ def test_execution_aware_runs_every_objective_and_resumes(movingai, tmp_path, ca
     assert out.read_text().count("\n") == 1
     table_lines = [x for x in first.splitlines() if x.startswith("| random")]
     second = capsys.readouterr().out
-    assert len(table_lines) == 2 and all(x in second for x in table_lines)
+    assert len(table_lines) == 3 and all(x in second for x in table_lines)
