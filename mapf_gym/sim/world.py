@@ -39,22 +39,13 @@ from mapf_gym.robot import RobotModel
 from mapf_gym.seeding import np_random
 from mapf_gym.sim import kernels
 from mapf_gym.sim.bodies import BodyBatch
+from mapf_gym.sim.commands import checked_commands, command_limits, disturbance_offsets
 from mapf_gym.sim.contacts import ContactBlocker, ContactTracker, build_space
 from mapf_gym.sim.placement import check_placement
 from mapf_gym.sim.pushes import Pushes
 from mapf_gym.sim.separation import NeighbourList
 from mapf_gym.sim.uncertainty import Uncertainty
 from mapf_gym.sim.walls import blocked_rectangles, border_rectangles
-
-_NO_CEILING = np.zeros(0)
-
-
-def _offsets(d: tuple[np.ndarray, np.ndarray], n: int) -> tuple[np.ndarray, np.ndarray]:
-    """An uncertainty model's ``(velocity [N, 2], angular [N])`` offsets as float arrays."""
-    vel, ang = (np.ascontiguousarray(a, dtype=np.float64) for a in d)
-    if vel.shape != (n, 2) or ang.shape != (n,):
-        raise ExecutionError(f"disturbance must be [{n}, 2], [{n}]: {vel.shape}, {ang.shape}")
-    return vel, ang
 
 
 class World:
@@ -119,18 +110,8 @@ class World:
             raise ConfigError(f"separation_horizon must be > 0 m, got {separation_horizon!r}")
         self.separation_horizon = h
         self._neighbours = NeighbourList(grid.width * c, grid.height * c, h)
-        dt = self._dt = robot.control_dt
-        dw = robot.max_angular_acceleration * dt
-        self._limits = np.array(
-            [
-                dt,
-                robot.max_speed,
-                robot.max_acceleration * dt,
-                robot.max_deceleration * dt,
-                robot.max_angular_speed,
-                dw if math.isfinite(dw) else 1e300,
-            ]
-        )
+        self._dt = robot.control_dt
+        self._limits = command_limits(robot)
         self._bodies = BodyBatch()
         self.space: pymunk.Space | None = None
         self._n = 0
@@ -342,14 +323,7 @@ class World:
         if self.space is None:
             raise ExecutionError("World.step called before World.reset")
         n = self._n
-        v_cmd = np.asarray(v_cmd, dtype=np.float64)
-        w_cmd = np.asarray(w_cmd, dtype=np.float64)
-        ceil = _NO_CEILING if v_ceiling is None else np.asarray(v_ceiling, dtype=np.float64)
-        if v_cmd.shape != (n,) or w_cmd.shape != (n,) or ceil.shape not in ((n,), (0,)):
-            raise ExecutionError(
-                f"v_cmd, w_cmd and v_ceiling must have shape ({n},), got {v_cmd.shape}, "
-                f"{w_cmd.shape} and {ceil.shape}"
-            )
+        v_cmd, w_cmd, ceil = checked_commands(n, v_cmd, w_cmd, v_ceiling)
         dt = self._dt
         unc = self.uncertainty
         if unc is not None:
@@ -365,7 +339,7 @@ class World:
             d = unc.disturbance(self.time, dt, self._ang, v_out, w_out)
             if d is not None:
                 bad = kernels.add_motion_error(
-                    *_offsets(d, n), self._ang, v_out, w_out, dt, b.order, b.set_rec,
+                    *disturbance_offsets(d, n), self._ang, v_out, w_out, dt, b.order, b.set_rec,
                     b.set_vel, b.set_ang, self._trig, ceil,
                 )  # fmt: skip
         if bad >= 0:
