@@ -14,7 +14,9 @@ the objective's tracker when it has one (told only the changed robots' paths, se
 :class:`~mapf_gym.planners.objective.TrackedCost`), else whole. With ``lexicographic`` the
 sum of costs comes first: repairs are bounded by it, a lower one is kept unevaluated (the
 tracker is told those robots' paths when the objective is next needed), and only repairs of
-equal sum of costs are evaluated.
+equal sum of costs are evaluated; with ``lex_stall`` the run switches to the objective alone
+(repairs still bounded by the old sum of costs) once the sum of costs stalled
+(:meth:`LNSState.check_stall`).
 """
 
 from __future__ import annotations
