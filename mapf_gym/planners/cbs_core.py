@@ -38,7 +38,16 @@ import numpy as np
 
 from mapf_gym.planners.cbs_heuristics import weighted_vertex_cover
 from mapf_gym.planners.cbs_lowlevel import LowLevel
-from mapf_gym.planners.cbs_reasoning import EDGE, VERTEX, Branches, Constraint, target_split
+from mapf_gym.planners.cbs_reasoning import (
+    EDGE,
+    FINISH_BY,
+    VERTEX,
+    VERTEX_FROM,
+    Branch,
+    Branches,
+    Constraint,
+    target_split,
+)
 from mapf_gym.planners.cbs_rectangle import rectangle_split
 from mapf_gym.planners.conflict_index import ConflictIndex
 from mapf_gym.planners.conflicts import Conflict, find_conflicts
@@ -72,6 +81,7 @@ class Node:
     mdds: dict[int, MDD | None] = field(default_factory=dict)
     types: dict[Conflict, int] = field(default_factory=dict)
     edges: dict[tuple[int, int], int] = field(default_factory=dict)  # heuristic edge weights
+    changed: tuple[int, ...] = ()  # robots replanned from the parent
 
 
 def _order(c: Conflict) -> tuple:
@@ -161,29 +171,47 @@ class CBSSearch:
         """Least ``f`` in the open list (a lower bound on the optimal sum of costs)."""
         return self.open[0][0] if self.open else -1
 
-    def child(
-        self, node: Node, agent: int, new: tuple[Constraint, ...], deadline: float | None
-    ) -> tuple[Node | None, str]:
-        """Replan local robot ``agent`` with ``new`` constraints: ``(child or None, status)``."""
-        cons = node.cons[agent] + new
-        self.low.sync_soft(self.agents, node.paths, self.agents[agent])
-        path, status = self.low.plan(self.agents[agent], cons, deadline)
-        if path is None:
-            return None, status
+    def child(self, node: Node, branch: Branch, deadline: float | None) -> tuple[Node | None, str]:
+        """Apply one branch of a split: ``(child or None, status)``.
+
+        The branch's robot gets ``branch.cons``, every other robot ``branch.others`` and the
+        robots of ``branch.extra`` theirs; each robot whose current path breaks its new
+        constraints is replanned (the branch's robot always, unless its new constraints are
+        only length or "from then on" ones that it obeys).
+        """
+        added: dict[int, tuple[Constraint, ...]] = {branch.agent: branch.cons}
+        if branch.others:
+            for j in range(len(node.cons)):
+                if j != branch.agent:
+                    added[j] = branch.others
+        for j, more in branch.extra:
+            added[j] = added.get(j, ()) + more
+        cons = list(node.cons)
+        for j, more in added.items():
+            cons[j] = node.cons[j] + more
+        replan = sorted(j for j, more in added.items() if not _obeys(node.paths[j], more))
         paths = list(node.paths)
-        paths[agent] = path
-        all_cons = list(node.cons)
-        all_cons[agent] = cons
-        g = node.g - node.paths[agent].arrival + path.arrival
-        conflicts = [c for c in node.conflicts if c.a != agent and c.b != agent]
-        for c in self._conflicts_of(paths, agent):  # the rest stays sorted: insert the new
-            bisect.insort(conflicts, c, key=_order)
-        kid = Node(paths, all_cons, g, max(node.f, g), conflicts, node.depth + 1)
-        kid.mdds = node.mdds.copy()
-        kid.mdds.pop(agent, None)
-        kid.types = {c: t for c, t in node.types.items() if c.a != agent and c.b != agent}
-        kid.edges = {e: w for e, w in node.edges.items() if agent not in e}
-        return kid, status
+        for j in replan:
+            self.low.sync_soft(self.agents, paths, self.agents[j])
+            path, status = self.low.plan(self.agents[j], cons[j], deadline)
+            if path is None:
+                return None, status
+            paths[j] = path
+        g = node.g + sum(paths[j].arrival - node.paths[j].arrival for j in replan)
+        gone = set(replan)
+        conflicts = [c for c in node.conflicts if c.a not in gone and c.b not in gone]
+        done: set[int] = set()
+        for j in replan:  # the rest stays sorted: insert the new ones, each pair once
+            for c in self._conflicts_of(paths, j):
+                if (c.b if c.a == j else c.a) not in done:
+                    bisect.insort(conflicts, c, key=_order)
+            done.add(j)
+        kid = Node(paths, cons, g, max(node.f, g), conflicts, node.depth + 1)
+        kid.changed = tuple(replan)
+        kid.mdds = {j: m for j, m in node.mdds.items() if j not in gone}
+        kid.types = {c: t for c, t in node.types.items() if c.a not in gone and c.b not in gone}
+        kid.edges = {e: w for e, w in node.edges.items() if e[0] not in gone and e[1] not in gone}
+        return kid, FOUND
 
     def _conflicts_of(self, paths: list[GridPath], agent: int) -> list[Conflict]:
         """Every conflict of robot ``agent``'s path with the others (one compiled scan)."""
@@ -326,9 +354,13 @@ class CBSSearch:
                 return found
         if self.corridor and c.kind != "target":
             cells = (node.paths[c.a].cells, node.paths[c.b].cells)
-            starts = (self.low.solver.start_state(self.agents[c.a]),
-                      self.low.solver.start_state(self.agents[c.b]))  # fmt: skip
+            solver = self.low.solver
+            ids = (self.agents[c.a], self.agents[c.b])
+            starts = (solver.start_state(ids[0]), solver.start_state(ids[1]))
             found = self.low.corridors.split(c, cells, starts)
+            if found is None:
+                goals = (solver.goal_cell(ids[0]), solver.goal_cell(ids[1]))
+                found = self.low.corridors.target_split(c, cells, starts, goals)
             if found is not None:
                 self.symmetry["corridor"] += 1
                 return found
@@ -340,8 +372,8 @@ class CBSSearch:
         conflict = self.choose(node)
         kind = node.types.get(conflict, NON_CARDINAL)
         kids = []
-        for agent, new in self.branches(node, conflict):
-            kid, status = self.child(node, agent, new, deadline)
+        for branch in self.branches(node, conflict):
+            kid, status = self.child(node, Branch(*branch), deadline)
             if kid is None:
                 if status != INFEASIBLE:
                     return status
@@ -352,24 +384,40 @@ class CBSSearch:
                 and kid.g == node.g
                 and len(kid.conflicts) < len(node.conflicts)
             ):
-                self._adopt(node, kid, agent)
+                self._adopt(node, kid)
                 return FOUND
             kids.append(kid)
         for kid in kids:
             self.push(kid)
         return FOUND
 
-    def _adopt(self, node: Node, kid: Node, agent: int) -> None:
-        """Bypass: take the child's path (optimal under the node's constraints too)."""
+    def _adopt(self, node: Node, kid: Node) -> None:
+        """Bypass: take the child's paths (each as costly, so optimal under the node's too)."""
         self.bypasses += 1
         node.paths = kid.paths
         node.conflicts = kid.conflicts
         node.types = kid.types
         node.edges = kid.edges
-        mdd = node.mdds.get(agent)
-        node.mdds = dict(kid.mdds)
-        if mdd is not None:
-            node.mdds[agent] = mdd
+        kept = {j: node.mdds[j] for j in kid.changed if node.mdds.get(j) is not None}
+        node.mdds = {**kid.mdds, **kept}
         node.h_done = False
         node.f = max(node.f, node.g)
         self.push(node)
+
+
+def _obeys(path: GridPath, cons: tuple[Constraint, ...]) -> bool:
+    """Whether ``path`` surely obeys ``cons`` (checked for length and "from then on" kinds only).
+
+    Any other kind counts as broken: the caller then replans, which is always correct.
+    """
+    for kind, a, b, _ in cons:
+        if kind == FINISH_BY:
+            if path.arrival > a:
+                return False
+        elif kind == VERTEX_FROM:
+            cells = path.cells
+            if int(cells[-1]) == a or bool(np.any(cells[b:] == a)):
+                return False
+        else:
+            return False
+    return True

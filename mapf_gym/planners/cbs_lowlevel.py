@@ -21,6 +21,7 @@ import numpy as np
 from mapf_gym.planners.cbs_reasoning import (
     EDGE,
     FINISH_AFTER,
+    FINISH_BY,
     VERTEX,
     VERTEX_FROM,
     Constraint,
@@ -163,9 +164,12 @@ class LowLevel:
     ) -> tuple[GridPath | None, str]:
         """Optimal path of global robot ``agent`` under ``cons`` (and the current soft table)."""
         cons = tuple(cons)
+        latest = [a for kind, a, _, _ in cons if kind == FINISH_BY]
         self._apply(cons, 1)
         try:
-            out = self.solver.plan(agent, self.table, deadline=deadline)
+            out = self.solver.plan(
+                agent, self.table, deadline=deadline, max_cost=min(latest) if latest else None
+            )
         finally:
             self._apply(cons, -1)
         return out.path, out.status
@@ -198,6 +202,9 @@ class LowLevel:
                     return None
                 vt.extend(range(b, cost + 1))
                 vc.extend([a] * (cost + 1 - b))
+            elif kind == FINISH_BY:
+                if cost > a:  # no path of this cost finishes early enough
+                    return None
             elif cost <= a:  # FINISH_AFTER: no path of this cost finishes late enough
                 return None
         h = self.solver.distances.get(goal)

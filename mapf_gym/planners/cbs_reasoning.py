@@ -8,10 +8,14 @@ conflict-free solution obeys one of the two branches, so no solution is lost and
 stays optimal.
 
 * **Target** (conflict ``a`` parked at its goal ``g`` since its arrival ``A``, ``b`` at ``g``
-  at ``t_b``, ``A <= t_b + k``): either ``a`` finishes after ``t_b + k`` (a length
-  constraint: it may still pass ``g`` earlier), or ``b`` stays off ``g`` at every time
-  ``>= t_b``. Proof: if ``a`` arrives by ``t_b + k`` it occupies ``g`` from then on, so any
-  ``b`` at ``g`` at a time ``>= A - k`` (which includes every time ``>= t_b``) conflicts.
+  at ``t_b``, ``A <= t_b + k``; after CBSH2-RTC's length constraints): either ``a`` finishes
+  after ``T = t_b + k`` (a length constraint: it may still pass ``g`` earlier), or ``a``
+  finishes by ``T`` and **every** other robot stays off ``g`` at every time ``>= t_b``.
+  Proof: the branches split the solutions on ``a``'s arrival ``A' > T`` or ``A' <= T``. In
+  the second case ``a`` occupies ``g`` from ``A'`` on, so any robot at ``g`` at a time
+  ``>= A' - k`` conflicts with it, and ``t_b = T - k >= A' - k``: a conflict-free solution
+  keeps every other robot off ``g`` from ``t_b`` on. One split thus settles ``a``'s goal for
+  every robot that passes it later, not only for ``b``.
 * **Corridor** (the conflict lies inside a chain of degree-2 cells of length ``L`` moves
   between its end cells, ``a`` leaves it at end ``e_a`` and ``b`` at the other end ``e_b``,
   neither starts inside): ``a`` may not be at ``e_a`` during ``[0, T_a]`` or ``b`` may not be
@@ -23,6 +27,24 @@ stays optimal.
   conflict); otherwise one enters after the other left (more than ``k`` steps later), and
   then arrives after ``t_other + L + k``.
 
+* **Corridor-target** (the same corridor, but robot ``m``'s goal ``g`` lies inside it, ``m``
+  and the other robot ``o`` start outside it, and ``o`` crosses it from end ``e_in`` to end
+  ``e_out``): let ``B = min(d(s_m, e_in) + d(e_in, g), d(s_o, e_out) + 1 + d(e_out, g))``
+  (breadth-first distances ignoring constraints; ``d`` along the corridor counts its
+  moves) and ``D_o`` the time ``o`` needs to reach ``e_out`` without entering the corridor.
+  Either ``m`` finishes after ``B - 1``, or ``m`` finishes by ``B - 1``, every other robot
+  stays off ``g`` from ``B - 1 - k`` on (as in the target split), and ``o`` is not at
+  ``e_out`` during ``[0, D_o - 1]``. Proof: take a solution in which ``o`` first reaches
+  ``e_out`` through the corridor (it entered from ``e_in``: its start is outside and it was
+  not at ``e_out`` before), and let ``m`` enter the corridor for the last time from end
+  ``e_s`` at ``tau + 1``; it stays inside from then on (its goal is inside). If ``e_s = e_in``,
+  ``m`` arrives no earlier than ``d(s_m, e_in) + d(e_in, g)``. If ``e_s = e_out``, ``o`` cannot
+  still be inside or enter after ``tau`` (it would have to pass ``m`` in a chain of
+  degree-2 cells: a vertex or swap conflict), so it left through ``e_out`` before ``tau``
+  and ``m`` arrives no earlier than ``d(s_o, e_out) + 1 + d(e_out, g)``. So ``m`` finishing
+  by ``B - 1`` leaves ``o`` only ways to ``e_out`` around the corridor, which take ``D_o``.
+  The argument uses only vertex and swap conflicts, so it holds for every ``k``.
+
 Rectangle reasoning is in :mod:`~mapf_gym.planners.cbs_rectangle`. Both splits here work on
 the standard and rotation models and for any ``k``; when a conflict does not qualify, or the
 current paths would not violate the branches (no progress), the caller falls back to the
@@ -31,6 +53,8 @@ plain split.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba as nb
 import numpy as np
 
@@ -38,15 +62,30 @@ from mapf_gym.planners.conflicts import Conflict
 
 #: Constraint kinds: ``(VERTEX, cell, t0, t1)`` (cell forbidden over ``[t0, t1]``),
 #: ``(EDGE, u, v, t)`` (move forbidden leaving at ``t``), ``(VERTEX_FROM, cell, t, 0)`` (cell
-#: forbidden at every time ``>= t``) and ``(FINISH_AFTER, t, 0, 0)`` (arrival must be ``> t``).
-VERTEX, EDGE, VERTEX_FROM, FINISH_AFTER = 0, 1, 2, 3
+#: forbidden at every time ``>= t``), ``(FINISH_AFTER, t, 0, 0)`` (arrival must be ``> t``)
+#: and ``(FINISH_BY, t, 0, 0)`` (arrival must be ``<= t``).
+VERTEX, EDGE, VERTEX_FROM, FINISH_AFTER, FINISH_BY = 0, 1, 2, 3, 4
 Constraint = tuple[int, int, int, int]
-#: A split: per branch, the robot and the constraints it gets.
-Branches = list[tuple[int, tuple[Constraint, ...]]]
+
+
+class Branch(NamedTuple):
+    """One branch of a split: robot ``agent`` gets ``cons``, every other robot ``others``.
+
+    ``extra`` holds further ``(robot, constraints)`` pairs of the same branch.
+    """
+
+    agent: int
+    cons: tuple[Constraint, ...]
+    others: tuple[Constraint, ...] = ()
+    extra: tuple[tuple[int, tuple[Constraint, ...]], ...] = ()
+
+
+#: A split: its branches (a plain ``(agent, cons)`` pair is a branch without ``others``).
+Branches = list[Branch] | list[tuple[int, tuple[Constraint, ...]]]
 _FAR = 2**30
 
 
-def target_split(c: Conflict, arrival_a: int, k: int) -> Branches | None:
+def target_split(c: Conflict, arrival_a: int, k: int) -> list[Branch] | None:
     """The target split of a ``"target"`` conflict (``a`` parked), or ``None`` if it does not apply.
 
     Args:
@@ -56,7 +95,11 @@ def target_split(c: Conflict, arrival_a: int, k: int) -> Branches | None:
     """
     if c.kind != "target" or arrival_a > c.t_b + k:
         return None
-    return [(c.a, ((FINISH_AFTER, c.t_b + k, 0, 0),)), (c.b, ((VERTEX_FROM, c.cell, c.t_b, 0),))]
+    t = c.t_b + k
+    return [
+        Branch(c.a, ((FINISH_AFTER, t, 0, 0),)),
+        Branch(c.a, ((FINISH_BY, t, 0, 0),), ((VERTEX_FROM, c.cell, c.t_b, 0),)),
+    ]
 
 
 @nb.njit(cache=True)
@@ -173,6 +216,51 @@ class CorridorReasoner:
             bounds.append((end, bound))
         return [(c.a, ((VERTEX, bounds[0][0], 0, bounds[0][1]),)),
                 (c.b, ((VERTEX, bounds[1][0], 0, bounds[1][1]),))]  # fmt: skip
+
+    def target_split(
+        self,
+        c: Conflict,
+        cells: tuple[np.ndarray, np.ndarray],
+        starts: tuple[int, int],
+        goals: tuple[int, int],
+    ) -> list[Branch] | None:
+        """The corridor-target split of conflict ``c`` (module docstring), or ``None``.
+
+        Args:
+            c: a vertex or edge conflict between robots ``c.a`` and ``c.b``.
+            cells: the two robots' current cell paths (``a``'s first).
+            starts: the two robots' start states.
+            goals: the two robots' goal cells.
+        """
+        found = self.chain(c.cell) or (self.chain(c.cell2) if c.kind == "edge" else None)
+        if found is None:
+            return None
+        interior, end0, end1 = found
+        pos = {int(v): i for i, v in enumerate(interior.tolist())}
+        inside = [g in pos for g in goals]
+        if inside[0] == inside[1] or any(int(self.cell_of[s]) in pos for s in starts):
+            return None
+        m, o = (0, 1) if inside[0] else (1, 0)
+        out = _first_exit(cells[o], (c.t_a, c.t_b)[o], set(pos), end0, end1)
+        if out is None:
+            return None
+        e_out, t_exit = out
+        e_in = end1 if e_out == end0 else end0
+        j = pos[goals[m]]
+        along = {end0: j + 1, end1: len(interior) - j}  # moves from each end to the goal
+        bound = min(self._distance(starts[m], e_in, None) + along[e_in],
+                    self._distance(starts[o], e_out, None) + 1 + along[e_out])  # fmt: skip
+        detour = self._distance(starts[o], e_out, interior)
+        if len(cells[m]) - 1 > bound - 1 or t_exit > detour - 1:
+            return None  # a branch would not change the current paths
+        rm, ro = (c.a, c.b)[m], (c.a, c.b)[o]
+        late = (VERTEX_FROM, goals[m], max(bound - 1 - self.k, 0), 0)
+        # no way around: then ``o`` never reaches its exit in the second branch
+        away = (VERTEX_FROM, e_out, 0, 0) if detour >= _FAR else (VERTEX, e_out, 0, detour - 1)
+        return [
+            Branch(rm, ((FINISH_AFTER, bound - 1, 0, 0),)),
+            Branch(rm, ((FINISH_BY, bound - 1, 0, 0),), (late,), ((ro, (away,)),)),
+        ]
 
 
 def _first_exit(

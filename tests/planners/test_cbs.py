@@ -22,6 +22,7 @@ from mapf_gym.planners.cbs import reasoning_options
 from mapf_gym.planners.cbs_core import split
 from mapf_gym.planners.cbs_reasoning import (
     FINISH_AFTER,
+    FINISH_BY,
     VERTEX,
     VERTEX_FROM,
     CorridorReasoner,
@@ -287,6 +288,43 @@ def test_handmade_cases_optimal(name, reasoning):
     assert (used > 0) == (reasoning in (name, "all"))
 
 
+#: A 4-cell corridor (row 1, x = 2..5); robot 0's goal is inside it, robot 1 crosses it.
+CORRIDOR_TARGET = ["..@@@@..", "........", "..@@@@.."]
+
+
+@pytest.mark.parametrize("goal_x", [2, 3, 5])
+@pytest.mark.parametrize("model,k", [("standard", 0), ("standard", 1), ("rotation", 0)])
+def test_corridor_target_split_optimal(goal_x, model, k):
+    grid = GridMap.from_ascii("\n".join(CORRIDOR_TARGET))
+    inst = Instance(grid, [(0, 1), (7, 1)], [(goal_x, 1), (0, 2)])
+    best = optimal_soc(inst, rotation=model == "rotation", k=k)
+    plain = get("cbs", **REASONING["none"]).solve(inst, model=model, k=k, time_limit=20)
+    res = get("cbs", heuristic="none", **REASONING["corridor"]).solve(
+        inst, model=model, k=k, time_limit=20
+    )
+    assert res.status == plain.status == "solved" and validate(res.plan, inst, k=k).valid
+    assert res.soc == plain.soc == best
+    assert res.stats["corridor_splits"] > 0
+
+
+def test_corridor_target_split_branches():
+    grid = GridMap.from_ascii("\n".join(CORRIDOR_TARGET))
+    succ, cell_of = state_graph(grid.neighbour_array())
+    reasoner = CorridorReasoner(grid.neighbour_array(), succ, cell_of, k=0)
+    m = np.array([8, 9, 10, 11])  # (0, 1) -> its goal (3, 1), entering at the left end (1, 1)
+    o = np.array([15, 14, 13, 12, 11, 10, 9, 8, 16])  # (7, 1) -> across to (0, 2)
+    c = Conflict("vertex", 0, 1, 10, 10, 2, 5)
+    out = reasoner.target_split(c, (m, o), (8, 15), (11, 16))
+    # o reaches the left end (cell 9) at 6 at the earliest, so m, entering there after o
+    # left, arrives no earlier than 6 + 1 + 2 = 9; coming from the right end: 6 + 3 = 9.
+    # There is no way around the corridor, so o never reaches cell 9 in the second branch.
+    assert out == [
+        (0, ((FINISH_AFTER, 8, 0, 0),), (), ()),
+        (0, ((FINISH_BY, 8, 0, 0),), ((VERTEX_FROM, 11, 8, 0),), ((1, ((VERTEX_FROM, 9, 0, 0),)),)),
+    ]
+    assert reasoner.target_split(c, (m, o), (8, 15), (20, 16)) is None  # no goal inside
+
+
 @pytest.mark.parametrize("model,k", [("standard", 0), ("standard", 1), ("rotation", 0)])
 def test_reasoning_agrees_with_plain_cbs(model, k):
     rows = ["......@.", ".@@.....", "......@.", "@..@@...", "........"]
@@ -305,9 +343,10 @@ def test_reasoning_agrees_with_plain_cbs(model, k):
 
 def test_target_split_branches():
     c = Conflict("target", 2, 5, 9, 9, 7, 7)
+    # 'a' finishes after 8, or it finishes by 8 and nobody (not only 'b') is at 9 from 7 on
     assert target_split(c, arrival_a=4, k=1) == [
-        (2, ((FINISH_AFTER, 8, 0, 0),)),
-        (5, ((VERTEX_FROM, 9, 7, 0),)),
+        (2, ((FINISH_AFTER, 8, 0, 0),), (), ()),
+        (2, ((FINISH_BY, 8, 0, 0),), ((VERTEX_FROM, 9, 7, 0),), ()),
     ]
     assert target_split(c, arrival_a=9, k=1) is None  # 'a' still moving then: no target split
     assert target_split(Conflict("vertex", 2, 5, 9, 9, 7, 7), 4, 0) is None

@@ -15,7 +15,7 @@ from mapf_gym.maps.instance import random_instance
 from mapf_gym.planners.cbs import _PairWeights
 from mapf_gym.planners.cbs_core import CBSSearch
 from mapf_gym.planners.cbs_lowlevel import LowLevel, MDDMemo
-from mapf_gym.planners.cbs_reasoning import EDGE, FINISH_AFTER, VERTEX, VERTEX_FROM
+from mapf_gym.planners.cbs_reasoning import EDGE, FINISH_AFTER, FINISH_BY, VERTEX, VERTEX_FROM
 from mapf_gym.planners.mdd import build_mdd
 from mapf_gym.planners.search import GridSolver
 
@@ -172,3 +172,18 @@ def test_incremental_heuristic_equals_fresh(heuristic, seed):
                 assert node.edges == inherited
                 checked += 1
     assert checked > 0
+
+
+@pytest.mark.parametrize("rotation", [False, True])
+def test_finish_by_bounds_paths_and_mdds(rotation):
+    _, solver, low = _low(3, rotation)
+    best, _ = low.plan(0, (), None)
+    cost = best.arrival
+    path, status = low.plan(0, ((FINISH_BY, cost - 1, 0, 0),), None)
+    assert path is None and status == "infeasible"  # no path finishes that early
+    delay = ((VERTEX, int(best.cells[min(1, cost)]), 1, 1), (FINISH_BY, cost, 0, 0))
+    path, status = low.plan(0, delay, None)  # a forced detour that would finish late
+    assert path is None or path.arrival <= cost
+    bounded, free = low.mdd(0, ((FINISH_BY, cost, 0, 0),), cost), low.mdd(0, (), cost)
+    assert np.array_equal(bounded.flat, free.flat)
+    assert low.mdd(0, ((FINISH_BY, cost, 0, 0),), cost + 1) is None
