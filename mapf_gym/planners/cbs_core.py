@@ -250,10 +250,17 @@ class CBSSearch:
         return t
 
     def choose(self, node: Node) -> Conflict:
-        """The conflict to split on: highest cardinality, then earliest."""
+        """The conflict to split on: highest cardinality, then target conflicts, then earliest.
+
+        Among conflicts of equal cardinality a target conflict goes first, as in CBSH2-RTC:
+        its split settles the parked robot's goal for every robot at once.
+        """
         if not self.prioritize:
             return node.conflicts[0]
-        return max(node.conflicts, key=lambda c: (self.classify(node, c), -c.time))
+        return max(
+            node.conflicts,
+            key=lambda c: (self.classify(node, c), c.kind == "target", -c.time),
+        )
 
     def compute_h(self, node: Node) -> int:
         """The node's admissible heuristic (timesteps of extra sum of costs).
