@@ -248,7 +248,8 @@ def sipp_kernel(
 ):  # fmt: skip
     """SIPP search. Returns ``(code, states, expanded)``: code 0 found, 1 infeasible, 2 stop.
 
-    Arguments are those of the space-time A* (:func:`mapf_gym.planners.search._astar`) plus
+    Arguments are those of the space-time A*
+    (:func:`mapf_gym.planners.grid_astar.astar_kernel`) plus
     ``t_used`` (rows of ``occ`` in use), ``span`` (the table's per-cell ``(first_t,
     last_t)`` entry bounds) and the per-cell scratch arrays ``cell_gen`` and
     ``cell_first`` (a cell's first interval row, valid when ``cell_gen[c] == gen``), reused
