@@ -18,10 +18,12 @@ admissible heuristics below (option ``heuristic``):
 Symmetry reasoning of CBSH2-RTC (Li et al. 2021), options ``target``, ``corridor`` and
 ``rectangle`` (all on by default, any model and ``k``; :mod:`~mapf_gym.planners.cbs_reasoning`,
 :mod:`~mapf_gym.planners.cbs_rectangle`): a robot parked at its goal and another passing it
-branch on "finish later" / "never there again"; two robots meeting head-on in a corridor on
-"one of you reaches its exit no earlier than ..."; two robots crossing on Manhattan paths from
-their starts on two barriers of their rectangle (start-based rectangles, not the generalised
-MDD-based ones). CBS itself makes no random choice: ``seed`` is recorded but not used.
+branch on "finish later" / "finish by then, and nobody is there from then on"; two robots
+meeting head-on in a corridor on "one of you reaches its exit no earlier than ..." (or, when
+one's goal is inside, on its arrival time and the other's way around); two robots crossing on
+Manhattan paths from their starts on two barriers of their rectangle (start-based rectangles,
+not the generalised MDD-based ones). Among conflicts of equal cardinality, target conflicts
+are split first. CBS itself makes no random choice: ``seed`` is recorded but not used.
 
 Statuses: ``solved`` (optimal), ``timeout`` (``stats["lower_bound"]`` holds the best proven
 lower bound on the optimal sum of costs), ``infeasible`` (some goal unreachable, or the

@@ -12,7 +12,10 @@ and an admissible heuristic (Felner et al. 2018; Li et al. 2019):
   non-cardinal, then earliest);
 * **symmetry reasoning** (options ``target``, ``corridor``, ``rectangle``): such conflicts are
   split with the stronger constraint pairs of :mod:`~mapf_gym.planners.cbs_reasoning` and
-  :mod:`~mapf_gym.planners.cbs_rectangle`;
+  :mod:`~mapf_gym.planners.cbs_rectangle`. A branch may constrain every robot (a target
+  split keeps all others off the parked robot's goal); each robot whose path breaks its new
+  constraints is replanned in that child. Among conflicts of equal cardinality, target
+  conflicts are chosen first (as CBSH2-RTC does);
 * **bypass**: when a child of a non-cardinal split keeps the cost and has fewer conflicts, its
   path replaces the parent's and no children are added;
 * **heuristic**: a vertex cover of the cardinal conflict graph (CG), of the dependency graph
@@ -32,22 +35,13 @@ import heapq
 import itertools
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from mapf_gym.planners.cbs_heuristics import weighted_vertex_cover
 from mapf_gym.planners.cbs_lowlevel import LowLevel
-from mapf_gym.planners.cbs_reasoning import (
-    EDGE,
-    FINISH_BY,
-    VERTEX,
-    VERTEX_FROM,
-    Branch,
-    Branches,
-    Constraint,
-    target_split,
-)
+from mapf_gym.planners.cbs_node import Node, conflict_order, obeys, split
+from mapf_gym.planners.cbs_reasoning import Branch, Branches, Constraint, target_split
 from mapf_gym.planners.cbs_rectangle import rectangle_split
 from mapf_gym.planners.conflict_index import ConflictIndex
 from mapf_gym.planners.conflicts import Conflict, find_conflicts
@@ -64,43 +58,6 @@ NON_CARDINAL, SEMI_CARDINAL, CARDINAL = 0, 1, 2
 
 class _OutOfTime(Exception):
     """Raised inside a node's classification/heuristic when the deadline has passed."""
-
-
-@dataclass(eq=False)
-class Node:
-    """A CBS constraint-tree node (robots are local indices)."""
-
-    paths: list[GridPath]
-    cons: list[tuple[Constraint, ...]]
-    g: int
-    f: int
-    conflicts: list[Conflict]
-    depth: int = 0
-    h: int = 0
-    h_done: bool = False
-    mdds: dict[int, MDD | None] = field(default_factory=dict)
-    types: dict[Conflict, int] = field(default_factory=dict)
-    edges: dict[tuple[int, int], int] = field(default_factory=dict)  # heuristic edge weights
-    changed: tuple[int, ...] = ()  # robots replanned from the parent
-
-
-def _order(c: Conflict) -> tuple:
-    """Sort key of a node's conflicts: earliest first, then robots, kind and place."""
-    return (c.time, c.a, c.b, c.kind, c.cell, c.cell2, c.t_a)
-
-
-def split(conflict: Conflict, k: int) -> list[tuple[int, Constraint]]:
-    """The two ``(robot, constraint)`` branches that resolve ``conflict``.
-
-    Vertex and target conflicts forbid the cell to each robot over ``[t, t + k]`` with ``t``
-    the earlier of the two times (both times lie in it, so each branch removes the conflict
-    and every solution obeys one of them); edge conflicts forbid each robot its move.
-    """
-    c = conflict
-    if c.kind == "edge":
-        return [(c.a, (EDGE, c.cell, c.cell2, c.t_a)), (c.b, (EDGE, c.cell2, c.cell, c.t_b))]
-    t0 = min(c.t_a, c.t_b)
-    return [(c.a, (VERTEX, c.cell, t0, t0 + k)), (c.b, (VERTEX, c.cell, t0, t0 + k))]
 
 
 class CBSSearch:
@@ -189,7 +146,7 @@ class CBSSearch:
         cons = list(node.cons)
         for j, more in added.items():
             cons[j] = node.cons[j] + more
-        replan = sorted(j for j, more in added.items() if not _obeys(node.paths[j], more))
+        replan = sorted(j for j, more in added.items() if not obeys(node.paths[j], more))
         paths = list(node.paths)
         for j in replan:
             self.low.sync_soft(self.agents, paths, self.agents[j])
@@ -204,7 +161,7 @@ class CBSSearch:
         for j in replan:  # the rest stays sorted: insert the new ones, each pair once
             for c in self._conflicts_of(paths, j):
                 if (c.b if c.a == j else c.a) not in done:
-                    bisect.insort(conflicts, c, key=_order)
+                    bisect.insort(conflicts, c, key=conflict_order)
             done.add(j)
         kid = Node(paths, cons, g, max(node.f, g), conflicts, node.depth + 1)
         kid.changed = tuple(replan)
@@ -410,21 +367,3 @@ class CBSSearch:
         node.h_done = False
         node.f = max(node.f, node.g)
         self.push(node)
-
-
-def _obeys(path: GridPath, cons: tuple[Constraint, ...]) -> bool:
-    """Whether ``path`` surely obeys ``cons`` (checked for length and "from then on" kinds only).
-
-    Any other kind counts as broken: the caller then replans, which is always correct.
-    """
-    for kind, a, b, _ in cons:
-        if kind == FINISH_BY:
-            if path.arrival > a:
-                return False
-        elif kind == VERTEX_FROM:
-            cells = path.cells
-            if int(cells[-1]) == a or bool(np.any(cells[b:] == a)):
-                return False
-        else:
-            return False
-    return True
