@@ -10,9 +10,10 @@ admissible heuristics below (option ``heuristic``):
   constraints, found by a small CBS (memoised per pair and constraint sets; a pair search that
   exceeds ``pair_node_limit`` nodes uses its lower bound instead, still admissible). The
   least-weight vertex cover is the heuristic. Strongest, and the one CBSH2 recommends. For
-  ``k = 0`` only cardinal or dependent pairs (joint MDDs) are solved; for ``k > 0`` every
-  conflicting pair is (no joint-MDD test covers k-robust conflicts).
-* ``"dg"``: dependency graph (joint MDDs, ``k = 0``), cheaper per node, weaker;
+  ``k <= 1`` only cardinal or dependent pairs (joint MDDs; for ``k = 1`` the joint search
+  also rejects entering a cell the other robot held one step before) are solved; for
+  ``k > 1`` every conflicting pair is (a k-robust conflict spans more than one joint move).
+* ``"dg"``: dependency graph (joint MDDs, ``k <= 1``), cheaper per node, weaker;
 * ``"cg"``: cardinal conflict graph only; ``"none"``: plain ICBS ordering.
 
 Symmetry reasoning of CBSH2-RTC (Li et al. 2021), options ``target``, ``corridor`` and

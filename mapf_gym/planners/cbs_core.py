@@ -240,15 +240,15 @@ class CBSSearch:
     def _edge_weight(self, node: Node, a: int, b: int, best: int) -> int:
         """Heuristic weight of the pair ``a < b`` whose most cardinal conflict is ``best``.
 
-        WDG solves the pair when it is cardinal or dependent (``k = 0``: the joint MDD says
+        WDG solves the pair when it is cardinal or dependent (``k <= 1``: the joint MDD says
         whether an independent pair exists, so the others weigh 0), and every conflicting
-        pair for ``k > 0``, where no joint-MDD test exists.
+        pair for ``k > 1``, where no joint-MDD test exists.
         """
         w = 1 if best == CARDINAL else 0
-        if self.heuristic in ("dg", "wdg") and self.low.k == 0 and not w:
+        if self.heuristic in ("dg", "wdg") and self.low.k <= 1 and not w:
             w = int(self._dependent(node, a, b))
         wdg = self.heuristic == "wdg" and self.pair_weight is not None
-        if wdg and (w or self.low.k > 0):
+        if wdg and (w or self.low.k > 1):
             if self.deadline is not None and time.perf_counter() >= self.deadline:
                 raise _OutOfTime
             w = max(w, self.pair_weight(node, a, b))
@@ -261,7 +261,7 @@ class CBSSearch:
         # an MDD is fixed by its robot, constraints and cost
         key = (a, b, node.cons[a], node.cons[b], ma.cost, mb.cost)
         if key not in self._dep:
-            self._dep[key] = dependent(ma, mb, self.low.succ, self.low.cell_of)
+            self._dep[key] = dependent(ma, mb, self.low.succ, self.low.cell_of, self.low.k)
         return self._dep[key]
 
     # ------------------------------------------------------------------ loop

@@ -16,15 +16,26 @@ import numpy as np
 from mapf_gym.planners.mdd import MDD
 
 
-def dependent(mdd_a: MDD, mdd_b: MDD, succ: np.ndarray, cell_of: np.ndarray) -> bool:
+def dependent(
+    mdd_a: MDD, mdd_b: MDD, succ: np.ndarray, cell_of: np.ndarray, k: int = 0
+) -> bool:
     """Whether two robots cannot both follow their MDDs without a vertex or swap conflict.
 
     The robot that arrives first waits at its goal. MDD edges are taken as every successor
     pair between consecutive levels (edge constraints are not re-checked), which can only make
-    robots look independent: the heuristic stays admissible.
+    robots look independent: the heuristic stays admissible. For ``k = 1`` a conflict is also
+    one robot entering the cell the other occupied one step before: a 1-robust conflict
+    spans two consecutive timesteps, so checking each joint move finds every one.
+
+    Raises:
+        ValueError: for ``k > 1`` (a k-robust conflict spans more than one joint move).
     """
+    if k not in (0, 1):
+        raise ValueError(f"the joint MDD test covers k = 0 and k = 1, got k = {k}")
     return bool(
-        _dependent_kernel(mdd_a.flat, mdd_a.offsets, mdd_b.flat, mdd_b.offsets, succ, cell_of)
+        _dependent_kernel(
+            mdd_a.flat, mdd_a.offsets, mdd_b.flat, mdd_b.offsets, succ, cell_of, k == 1
+        )
     )
 
 
@@ -51,7 +62,7 @@ def _children(flat, off, state, t, succ, kids):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def _dependent_kernel(fa, oa, fb, ob, succ, cell_of):  # pragma: no cover - compiled
+def _dependent_kernel(fa, oa, fb, ob, succ, cell_of, robust):  # pragma: no cover - compiled
     """Depth-first joint search; True when no conflict-free joint path reaches the horizon."""
     n_states = succ.shape[0]
     horizon = max(len(oa) - 2, len(ob) - 2)
@@ -80,6 +91,8 @@ def _dependent_kernel(fa, oa, fb, ob, succ, cell_of):  # pragma: no cover - comp
                 if cell_of[a2] == cell_of[b2]:
                     continue
                 if cell_of[a2] == cell_of[sb] and cell_of[b2] == cell_of[sa]:
+                    continue
+                if robust and (cell_of[a2] == cell_of[sb] or cell_of[b2] == cell_of[sa]):
                     continue
                 if t + 1 == horizon:
                     return False

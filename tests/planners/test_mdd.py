@@ -98,9 +98,10 @@ def test_forbid_from_and_goal_rule():
     assert build_mdd(succ, cell_of, h, 0, 4, 3, forbid_from={3: 9}) is None
 
 
-def _joint_brute(pa, pb, cell_of):
+def _joint_brute(pa, pb, cell_of, k=0):
+    """Whether no pair of paths is free of vertex, swap and (``k = 1``) one-step conflicts."""
     for a, b in itertools.product(pa, pb):
-        n = max(len(a), len(b))
+        n = max(len(a), len(b)) + 1
         a = a + [a[-1]] * (n - len(a))
         b = b + [b[-1]] * (n - len(b))
         ok = True
@@ -109,14 +110,18 @@ def _joint_brute(pa, pb, cell_of):
             if ca == cb or (t and ca == cell_of[b[t - 1]] and cb == cell_of[a[t - 1]]):
                 ok = False
                 break
+            if k and t and (ca == cell_of[b[t - 1]] or cb == cell_of[a[t - 1]]):
+                ok = False
+                break
         if ok:
             return False
     return True
 
 
+@pytest.mark.parametrize("k", [0, 1])
 @pytest.mark.parametrize("rotation", [False, True])
 @pytest.mark.parametrize("seed", range(8))
-def test_dependent_matches_brute_force(rotation, seed):
+def test_dependent_matches_brute_force(rotation, seed, k):
     rng = np.random.default_rng(100 + seed)
     rows = ["...", ".@.", "..."] if seed % 2 else ["....", "@.@."]
     grid, cache, succ, cell_of = _graph(rows, rotation)
@@ -129,4 +134,11 @@ def test_dependent_matches_brute_force(rotation, seed):
         cost = int(h[start]) + int(rng.integers(2))
         mdds.append(build_mdd(succ, cell_of, h, start, cost, goal))
         paths.append(_all_paths(succ, cell_of, start, cost, goal, {}, {}))
-    assert dependent(mdds[0], mdds[1], succ, cell_of) == _joint_brute(*paths, cell_of)
+    assert dependent(mdds[0], mdds[1], succ, cell_of, k) == _joint_brute(*paths, cell_of, k)
+
+
+def test_dependent_rejects_k_above_one():
+    _, cache, succ, cell_of = _graph(["...."], False)
+    mdd = build_mdd(succ, cell_of, cache.get(3).astype(np.int64), 0, 3, 3)
+    with pytest.raises(ValueError):
+        dependent(mdd, mdd, succ, cell_of, 2)
