@@ -16,9 +16,7 @@ import numpy as np
 from mapf_gym.planners.mdd import MDD
 
 
-def dependent(
-    mdd_a: MDD, mdd_b: MDD, succ: np.ndarray, cell_of: np.ndarray, k: int = 0
-) -> bool:
+def dependent(mdd_a: MDD, mdd_b: MDD, succ: np.ndarray, cell_of: np.ndarray, k: int = 0) -> bool:
     """Whether two robots cannot both follow their MDDs without a vertex or swap conflict.
 
     The robot that arrives first waits at its goal. MDD edges are taken as every successor
