@@ -312,7 +312,7 @@ class CBSSearch:
         if self.rectangle:
             grid = self.low.solver.instance.grid
             cells = (node.paths[c.a].cells, node.paths[c.b].cells)
-            found = rectangle_split(c, cells, grid.width, grid.height)
+            found = rectangle_split(c, cells, grid.width, grid.height, self.low.k)
             if found is not None:
                 self.symmetry["rectangle"] += 1
                 return found

@@ -1,4 +1,4 @@
-"""Rectangle reasoning for CBS (after Li et al. 2019, "Symmetry-breaking constraints").
+"""Rectangle reasoning for CBS (after Li et al. 2019; k-robust after Chen et al. 2021).
 
 Two robots that leave their starts on shortest Manhattan paths in the same x and y
 directions and meet at a cell can usually swap the order in which they pass through a whole
@@ -6,8 +6,9 @@ rectangle of cells: plain CBS then splits once per cell. The rectangle split bra
 on two **barriers**:
 
 Flip the axes so both robots move towards larger ``x`` and ``y``. Let ``L`` be the robot
-whose start has the smaller ``x`` (it enters from the left) and ``T`` the other one (from the
-top; both starts lie on one anti-diagonal ``x + y``, since they meet at the same time).
+whose start has the smaller ``x`` (ties: the larger ``y``; it enters from the left) and
+``T`` the other one (from the top). The split needs ``s_T.y <= s_L.y`` and start
+anti-diagonals ``S = s.x + s.y`` that differ by at most ``k``: ``|S_L - S_T| <= k``.
 ``Rs = (s_T.x, s_L.y)``; ``e_L``, ``e_T`` are where their Manhattan-consistent path prefixes
 end; if ``e_L.x >= e_T.x`` and ``e_T.y >= e_L.y`` let ``Rg = (e_T.x, e_L.y)``. The branches:
 
@@ -15,12 +16,19 @@ end; if ``e_L.x >= e_T.x`` and ``e_T.y >= e_L.y`` let ``Rg = (e_T.x, e_L.y)``. T
 * ``T`` may not be at any ``(x, Rg.y)``, ``Rs.x <= x <= Rg.x``, at time ``|(x, Rg.y) - s_T|``.
 
 **Sound** (no solution lost): a robot at cell ``v`` at time ``|v - s|`` got there on a
-monotone staircase from its start without waiting. If both robots break their barrier, ``L``'s
-staircase crosses the rectangle from its left side to its right side and ``T``'s from the top
-to the bottom, so they share a cell; both reach it at time ``x + y - (s.x + s.y)``, the same
-for both: a vertex conflict. So every conflict-free pair of paths obeys one branch. This holds
-for any model and ``k`` (a rotation robot only reaches ``v`` at time ``|v - s|`` in a straight
-line, so the split rarely applies there). It needs both current paths to be
+monotone staircase from its start without waiting, so it was at each cell ``w`` of that
+staircase at time ``|w - s| = (w.x + w.y) - S``. If both robots break their barrier, ``L``'s
+staircase runs from column ``s_L.x <= Rs.x`` to column ``Rg.x`` inside rows
+``[Rs.y, Rg.y]``, crossing the rectangle from its left side to its right side, and ``T``'s
+runs from row ``s_T.y <= Rs.y`` to row ``Rg.y`` inside columns ``[Rs.x, Rg.x]``, crossing it
+from the top to the bottom; so they share a cell ``w``. ``L`` is there at ``(w.x + w.y) - S_L``
+and ``T`` at ``(w.x + w.y) - S_T``: at most ``k`` apart, a (``k``-robust) vertex conflict. So
+every conflict-free pair of paths obeys one branch. With ``k = 0`` both starts lie on one
+anti-diagonal (Li et al.'s rectangle); with ``k >= 1`` the split also takes **following**
+conflicts, where one robot crosses the other's path up to ``k`` steps behind it (Chen et
+al.'s k-robust rectangles): plain CBS moves such a conflict one cell along the rectangle per
+split. This holds for any model (a rotation robot only reaches ``v`` at time ``|v - s|`` in
+a straight line, so the split rarely applies there). It needs both current paths to be
 Manhattan-consistent from the start up to the conflict; otherwise the caller splits plainly.
 """
 
@@ -54,20 +62,21 @@ def _sign(*values: int) -> int:
 
 
 def rectangle_split(
-    c: Conflict, cells: tuple[np.ndarray, np.ndarray], width: int, height: int
+    c: Conflict, cells: tuple[np.ndarray, np.ndarray], width: int, height: int, k: int = 0
 ) -> Branches | None:
     """The rectangle split of vertex conflict ``c`` (see the module docstring), or ``None``.
 
     Args:
-        c: the conflict; only same-time vertex conflicts qualify.
+        c: the conflict; only vertex conflicts qualify (robots up to ``k`` steps apart).
         cells: the two robots' flat cell paths (``c.a``'s first).
         width: map width (cells).
         height: map height (cells).
+        k: robustness (timesteps): the starts' anti-diagonals may differ by up to ``k``.
     """
-    if c.kind != "vertex" or c.t_a != c.t_b:
+    if c.kind != "vertex" or abs(c.t_a - c.t_b) > k:
         return None
     ends = [manhattan_prefix(p, width) for p in cells]
-    if min(ends) < c.t_a:
+    if ends[0] < c.t_a or ends[1] < c.t_b:
         return None
     s = [(int(p[0]) % width, int(p[0]) // width) for p in cells]
     e = [(int(p[t]) % width, int(p[t]) // width) for p, t in zip(cells, ends)]
@@ -78,12 +87,12 @@ def rectangle_split(
         return None
     s = [(fx * x, fy * y) for x, y in s]
     e = [(fx * x, fy * y) for x, y in e]
-    if s[0][0] == s[1][0] or s[0][0] + s[0][1] != s[1][0] + s[1][1]:
+    if s[0] == s[1] or abs(s[0][0] + s[0][1] - s[1][0] - s[1][1]) > k:
         return None
-    left = 0 if s[0][0] < s[1][0] else 1
+    left = 0 if (s[0][0], -s[0][1]) < (s[1][0], -s[1][1]) else 1
     top = 1 - left
     (sl, st), (el, et) = (s[left], s[top]), (e[left], e[top])
-    if not (el[0] >= et[0] and et[1] >= el[1]):
+    if st[1] > sl[1] or not (el[0] >= et[0] and et[1] >= el[1]):
         return None
     rs, rg = (st[0], sl[1]), (et[0], el[1])
     if rg[0] < rs[0] or rg[1] < rs[1]:
@@ -92,14 +101,22 @@ def rectangle_split(
     bar_t = [(x, rg[1]) for x in range(rs[0], rg[0] + 1)]
     out = []
     for who, bar, start in ((left, bar_l, sl), (top, bar_t, st)):
-        cons = []
-        for x, y in bar:
-            t = abs(x - start[0]) + abs(y - start[1])
-            gx, gy = fx * x, fy * y
-            if 0 <= gx < width and 0 <= gy < height:
-                cons.append((VERTEX, gy * width + gx, t, t))
+        cons = _barrier(bar, start, fx, fy, width, height)
         path = cells[who]
         if not any(t < len(path) and path[t] == cell for _, cell, t, _ in cons):
             return None  # the current path obeys the barrier: no progress
         out.append(((c.a, c.b)[who], tuple(cons)))
     return out
+
+
+def _barrier(
+    bar: list[tuple[int, int]], start: tuple[int, int], fx: int, fy: int, width: int, height: int
+) -> list[tuple[int, int, int, int]]:
+    """Vertex constraints of a barrier: each flipped cell on the map at its Manhattan time."""
+    cons = []
+    for x, y in bar:
+        t = abs(x - start[0]) + abs(y - start[1])
+        gx, gy = fx * x, fy * y
+        if 0 <= gx < width and 0 <= gy < height:
+            cons.append((VERTEX, gy * width + gx, t, t))
+    return cons

@@ -420,3 +420,42 @@ def test_cbs_optimal_on_each_low_level(low_level, model, k, seed):
     assert res.status == "solved" and res.soc == best
     assert validate(res.plan, inst, k=k).valid
     assert (res.stats["sipp_calls"] > 0) == (low_level == "sipp")
+
+
+#: Two robots on an open 6x6 grid whose starts lie one anti-diagonal apart: at k >= 1 one
+#: follows the other across a rectangle (a k-robust rectangle conflict).
+FOLLOWING = {
+    "west": ([(1, 2), (0, 2)], [(3, 5), (4, 5)]),
+    "south": ([(1, 3), (1, 4)], [(5, 2), (5, 1)]),
+    "corner": ([(1, 5), (2, 5)], [(5, 3), (5, 0)]),
+}
+
+
+@pytest.mark.parametrize("name", sorted(FOLLOWING))
+@pytest.mark.parametrize("k", [1, 2])
+def test_krobust_rectangle_split_optimal(name, k):
+    inst = Instance(GridMap.from_ascii("\n".join(["......"] * 6)), *FOLLOWING[name])
+    opts = {"heuristic": "none", "cat": False}
+    plain = get("cbs", **opts, **REASONING["none"]).solve(inst, k=k, time_limit=20)
+    res = get("cbs", **opts, **REASONING["rectangle"]).solve(inst, k=k, time_limit=20)
+    assert res.status == plain.status == "solved" and validate(res.plan, inst, k=k).valid
+    assert res.soc == plain.soc
+    if k == 1:
+        assert res.soc == optimal_soc(inst, k=1)
+    assert res.stats["rectangle_splits"] > 0
+    assert get("cbs").solve(inst, k=k, time_limit=20).soc == res.soc
+
+
+def test_krobust_rectangle_split_offset_starts():
+    width = 6
+    a = np.array([13, 19, 25, 31, 32, 33])  # (1, 2) south to (1, 5), then east to (3, 5)
+    b = np.array([12, 18, 24, 30, 31, 32, 33, 34])  # (0, 2), one diagonal behind, to (4, 5)
+    c = Conflict("vertex", 0, 1, 31, 31, 3, 4)  # b enters (1, 5) one step after a
+    assert rectangle_split(c, (a, b), width, 6, k=0) is None  # starts not on one diagonal
+    out = rectangle_split(c, (a, b), width, 6, k=1)
+    assert out is not None and {out[0][0], out[1][0]} == {0, 1}
+    for robot, cons in out:
+        start = (int((a, b)[robot][0]) % width, int((a, b)[robot][0]) // width)
+        for kind, cell, t0, t1 in cons:
+            assert kind == VERTEX and t0 == t1
+            assert t0 == abs(cell % width - start[0]) + abs(cell // width - start[1])
