@@ -2,10 +2,10 @@
 
 For each map, model and reasoning variant, runs CBS on the first k agents of
 ``<map>-random-1.scen`` for k = start, start + step, ... until a run is not solved within the
-time limit, and prints one line per run and a summary: the largest k solved, with the ratio to
-the no-reasoning baseline measured in the same run, and the runtime ratio at the largest k
-both solved. Variants: ``none`` (WDG + bypass only), ``target``, ``corridor``, ``rectangle``
-(each alone) and ``all`` (the default planner).
+time limit, and prints one line per run (wall and CPU seconds, nodes) and a summary: the
+largest k solved, with the ratio to the no-reasoning baseline measured in the same run, and
+the runtime ratio at the largest k both solved. Variants: ``none`` (WDG + bypass only),
+``target``, ``corridor``, ``rectangle`` (each alone) and ``all`` (the default planner).
 
 Examples::
 
@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -44,14 +45,17 @@ def sweep(args, folder: Path, map_name: str, model: str, variant: str) -> dict[i
     n = args.start
     while n <= args.max_agents:
         inst = load_instance(folder / "maps" / f"{map_name}.map", scen, n)
+        cpu = time.process_time()
         res = get("cbs", **VARIANTS[variant]).solve(
             inst, model=model, k=args.k, time_limit=args.time_limit
         )
+        cpu = time.process_time() - cpu
         st = res.stats
         splits = " ".join(f"{x[0]}{st[f'{x}_splits'] + st[f'pair_{x}_splits']}"
                           for x in ("target", "corridor", "rectangle"))  # fmt: skip
         print(f"  {map_name:24s} {model:9s} k={args.k} {variant:9s} agents {n:4d}: "
-              f"{res.status:8s} {res.runtime:6.2f} s nodes {st['high_level_nodes']} "
+              f"{res.status:8s} {res.runtime:6.2f} s (cpu {cpu:6.2f}) "
+              f"nodes {st['high_level_nodes']} "
               f"({st['high_level_nodes'] / max(res.runtime, 1e-9):.0f}/s) "
               f"lb {st['lower_bound']} splits {splits}", flush=True)  # fmt: skip
         if res.status != "solved":

@@ -10,26 +10,36 @@ whose start has the smaller ``x`` (ties: the larger ``y``; it enters from the le
 ``T`` the other one (from the top). The split needs ``s_T.y <= s_L.y`` and start
 anti-diagonals ``S = s.x + s.y`` that differ by at most ``k``: ``|S_L - S_T| <= k``.
 ``Rs = (s_T.x, s_L.y)``; ``e_L``, ``e_T`` are where their Manhattan-consistent path prefixes
-end; if ``e_L.x >= e_T.x`` and ``e_T.y >= e_L.y`` let ``Rg = (e_T.x, e_L.y)``. The branches:
+end; if ``e_L.x >= e_T.x`` and ``e_T.y >= e_L.y`` let ``Rg = (e_T.x, e_L.y)``. Otherwise (or
+if a current path would obey that barrier) ``Rg`` grows from the conflict cell, one column
+or row at a time, while both current Manhattan prefixes still cross the far column and row
+(any ``Rg >= Rs`` is sound; the larger, the longer the barriers). The branches:
 
-* ``L`` may not be at any ``(Rg.x, y)``, ``Rs.y <= y <= Rg.y``, at time ``|(Rg.x, y) - s_L|``;
-* ``T`` may not be at any ``(x, Rg.y)``, ``Rs.x <= x <= Rg.x``, at time ``|(x, Rg.y) - s_T|``.
+* ``L`` may not be at any ``(Rg.x, y)``, ``Rs.y <= y <= Rg.y``, during ``[t, t + r]`` with
+  ``t = |(Rg.x, y) - s_L|``;
+* ``T`` may not be at any ``(x, Rg.y)``, ``Rs.x <= x <= Rg.x``, during ``[t, t + r]`` with
+  ``t = |(x, Rg.y) - s_T|``;
 
-**Sound** (no solution lost): a robot at cell ``v`` at time ``|v - s|`` got there on a
-monotone staircase from its start without waiting, so it was at each cell ``w`` of that
-staircase at time ``|w - s| = (w.x + w.y) - S``. If both robots break their barrier, ``L``'s
+with ``r = min(1, k - |S_L - S_T|)`` (0 for ``k = 0``: one time per cell).
+
+**Sound** (no solution lost): a robot at cell ``v`` at time ``|v - s| + d``, ``d <= 1``, got
+there on a monotone staircase from its start with ``d`` waits (a move away from ``v`` would
+need a move back: two extra steps), so it was at each cell ``w`` of that staircase at a time
+``(w.x + w.y) - S + d_w`` with ``0 <= d_w <= d``. If both robots break their barrier, ``L``'s
 staircase runs from column ``s_L.x <= Rs.x`` to column ``Rg.x`` inside rows
 ``[Rs.y, Rg.y]``, crossing the rectangle from its left side to its right side, and ``T``'s
 runs from row ``s_T.y <= Rs.y`` to row ``Rg.y`` inside columns ``[Rs.x, Rg.x]``, crossing it
-from the top to the bottom; so they share a cell ``w``. ``L`` is there at ``(w.x + w.y) - S_L``
-and ``T`` at ``(w.x + w.y) - S_T``: at most ``k`` apart, a (``k``-robust) vertex conflict. So
+from the top to the bottom; so they share a cell ``w``. ``L`` is there at
+``(w.x + w.y) - S_L + d_L`` and ``T`` at ``(w.x + w.y) - S_T + d_T``: at most
+``|S_L - S_T| + r <= k`` apart, a (``k``-robust) vertex conflict. So
 every conflict-free pair of paths obeys one branch. With ``k = 0`` both starts lie on one
 anti-diagonal (Li et al.'s rectangle); with ``k >= 1`` the split also takes **following**
 conflicts, where one robot crosses the other's path up to ``k`` steps behind it (Chen et
 al.'s k-robust rectangles): plain CBS moves such a conflict one cell along the rectangle per
-split. This holds for any model (a rotation robot only reaches ``v`` at time ``|v - s|`` in
-a straight line, so the split rarely applies there). It needs both current paths to be
-Manhattan-consistent from the start up to the conflict; otherwise the caller splits plainly.
+split. This holds for any model (a rotation robot's turn in place counts as a wait, so it
+reaches ``v`` by ``|v - s| + 1`` only with at most one turn: the split rarely applies
+there). It needs both current paths to be Manhattan-consistent from the start up to the
+conflict; otherwise the caller splits plainly.
 """
 
 from __future__ import annotations
@@ -87,21 +97,72 @@ def rectangle_split(
         return None
     s = [(fx * x, fy * y) for x, y in s]
     e = [(fx * x, fy * y) for x, y in e]
-    if s[0] == s[1] or abs(s[0][0] + s[0][1] - s[1][0] - s[1][1]) > k:
+    delta = abs(s[0][0] + s[0][1] - s[1][0] - s[1][1])
+    if s[0] == s[1] or delta > k:
         return None
     left = 0 if (s[0][0], -s[0][1]) < (s[1][0], -s[1][1]) else 1
     top = 1 - left
     (sl, st), (el, et) = (s[left], s[top]), (e[left], e[top])
-    if st[1] > sl[1] or not (el[0] >= et[0] and et[1] >= el[1]):
+    if st[1] > sl[1]:
         return None
-    rs, rg = (st[0], sl[1]), (et[0], el[1])
+    flip = (fx, fy, width, height, min(1, k - delta))
+    rs = (st[0], sl[1])
+    out = None
+    if el[0] >= et[0] and et[1] >= el[1]:
+        out = _branches(c, cells, left, rs, (et[0], el[1]), (sl, st), flip)
+    if out is None:  # the largest rectangle from the conflict cell that both paths cross
+        lo = [_first_entries(cells[who][: ends[who] + 1], fx, fy, width, axis)
+              for who, axis in ((left, 0), (top, 1))]  # fmt: skip
+        w = (fx * (c.cell % width), fy * (c.cell // width))
+        out = _branches(c, cells, left, rs, _grow(w, *lo), (sl, st), flip)
+    return out
+
+
+def _first_entries(cells: np.ndarray, fx: int, fy: int, width: int, axis: int) -> dict[int, int]:
+    """Per flipped column (``axis=0``; per row: ``1``), the least other coordinate on the path."""
+    xy = np.stack([fx * (cells % width), fy * (cells // width)], axis=1)
+    out: dict[int, int] = {}
+    for key, other in zip(xy[:, axis].tolist(), xy[:, 1 - axis].tolist()):
+        out[key] = min(out.get(key, other), other)
+    return out
+
+
+def _grow(w: tuple[int, int], lo_l: dict[int, int], lo_t: dict[int, int]) -> tuple[int, int]:
+    """Grow ``Rg`` from cell ``w`` while ``L`` still crosses its column and ``T`` its row.
+
+    ``lo_l[x]``: the least row of ``L``'s Manhattan prefix in column ``x``; ``lo_t[y]``: the
+    least column of ``T``'s in row ``y``. Both grow monotonically, so this stops.
+    """
+    gx, gy = w
+    while True:
+        if lo_l.get(gx + 1, gy + 1) <= gy:
+            gx += 1
+        elif lo_t.get(gy + 1, gx + 1) <= gx:
+            gy += 1
+        else:
+            return gx, gy
+
+
+def _branches(
+    c: Conflict,
+    cells: tuple[np.ndarray, np.ndarray],
+    left: int,
+    rs: tuple[int, int],
+    rg: tuple[int, int],
+    starts: tuple[tuple[int, int], tuple[int, int]],
+    flip: tuple[int, int, int, int, int],
+) -> Branches | None:
+    """The two barrier branches of rectangle ``rs..rg`` (flipped coordinates), or ``None``.
+
+    ``None`` when the rectangle is empty or a current path already obeys its barrier.
+    """
     if rg[0] < rs[0] or rg[1] < rs[1]:
         return None
     bar_l = [(rg[0], y) for y in range(rs[1], rg[1] + 1)]
     bar_t = [(x, rg[1]) for x in range(rs[0], rg[0] + 1)]
     out = []
-    for who, bar, start in ((left, bar_l, sl), (top, bar_t, st)):
-        cons = _barrier(bar, start, fx, fy, width, height)
+    for who, bar, start in ((left, bar_l, starts[0]), (1 - left, bar_t, starts[1])):
+        cons = _barrier(bar, start, *flip)
         path = cells[who]
         if not any(t < len(path) and path[t] == cell for _, cell, t, _ in cons):
             return None  # the current path obeys the barrier: no progress
@@ -110,13 +171,22 @@ def rectangle_split(
 
 
 def _barrier(
-    bar: list[tuple[int, int]], start: tuple[int, int], fx: int, fy: int, width: int, height: int
+    bar: list[tuple[int, int]],
+    start: tuple[int, int],
+    fx: int,
+    fy: int,
+    width: int,
+    height: int,
+    late: int,
 ) -> list[tuple[int, int, int, int]]:
-    """Vertex constraints of a barrier: each flipped cell on the map at its Manhattan time."""
+    """Vertex constraints of a barrier: each flipped cell on the map during ``[t, t + late]``.
+
+    ``t`` is the cell's Manhattan distance from ``start`` (timesteps); ``late`` is 0 or 1.
+    """
     cons = []
     for x, y in bar:
         t = abs(x - start[0]) + abs(y - start[1])
         gx, gy = fx * x, fy * y
         if 0 <= gx < width and 0 <= gy < height:
-            cons.append((VERTEX, gy * width + gx, t, t))
+            cons.append((VERTEX, gy * width + gx, t, t + late))
     return cons

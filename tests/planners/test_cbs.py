@@ -423,11 +423,13 @@ def test_cbs_optimal_on_each_low_level(low_level, model, k, seed):
 
 
 #: Two robots on an open 6x6 grid whose starts lie one anti-diagonal apart: at k >= 1 one
-#: follows the other across a rectangle (a k-robust rectangle conflict).
+#: follows the other across a rectangle (a k-robust rectangle conflict); and a pair on one
+#: anti-diagonal, whose k-robust barriers span two timesteps.
 FOLLOWING = {
     "west": ([(1, 2), (0, 2)], [(3, 5), (4, 5)]),
     "south": ([(1, 3), (1, 4)], [(5, 2), (5, 1)]),
     "corner": ([(1, 5), (2, 5)], [(5, 3), (5, 0)]),
+    "diagonal": ([(0, 2), (2, 0)], [(4, 3), (3, 4)]),  # one anti-diagonal: barriers [t, t + 1]
 }
 
 
