@@ -304,18 +304,14 @@ class CBSSearch:
         return target_split(c, node.paths[c.a].arrival, self.low.k)
 
     def branches(self, node: Node, c: Conflict) -> Branches:
-        """The split of conflict ``c``: target or corridor reasoning if on and applicable."""
+        """The split of conflict ``c``: target, rectangle, corridor, grown rectangle, else plain."""
         found = self._target_branches(node, c)
         if found is not None:
             self.symmetry["target"] += 1
             return found
-        if self.rectangle:
-            grid = self.low.solver.instance.grid
-            cells = (node.paths[c.a].cells, node.paths[c.b].cells)
-            found = rectangle_split(c, cells, grid.width, grid.height, self.low.k)
-            if found is not None:
-                self.symmetry["rectangle"] += 1
-                return found
+        found = self._rectangle_branches(node, c, grown=False)
+        if found is not None:
+            return found
         if self.corridor and c.kind != "target":
             cells = (node.paths[c.a].cells, node.paths[c.b].cells)
             solver = self.low.solver
@@ -328,7 +324,21 @@ class CBSSearch:
             if found is not None:
                 self.symmetry["corridor"] += 1
                 return found
+        found = self._rectangle_branches(node, c, grown=True)
+        if found is not None:
+            return found
         return [(agent, (con,)) for agent, con in split(c, self.low.k)]
+
+    def _rectangle_branches(self, node: Node, c: Conflict, grown: bool) -> Branches | None:
+        """The start-based (or grown) rectangle split of ``c`` if on and applicable."""
+        if not self.rectangle:
+            return None
+        grid = self.low.solver.instance.grid
+        cells = (node.paths[c.a].cells, node.paths[c.b].cells)
+        found = rectangle_split(c, cells, grid.width, grid.height, self.low.k, grown)
+        if found is not None:
+            self.symmetry["rectangle"] += 1
+        return found
 
     def expand(self, node: Node, deadline: float | None) -> str:
         """Split the node on its chosen conflict (or bypass); returns a low-level status."""

@@ -10,10 +10,11 @@ whose start has the smaller ``x`` (ties: the larger ``y``; it enters from the le
 ``T`` the other one (from the top). The split needs ``s_T.y <= s_L.y`` and start
 anti-diagonals ``S = s.x + s.y`` that differ by at most ``k``: ``|S_L - S_T| <= k``.
 ``Rs = (s_T.x, s_L.y)``; ``e_L``, ``e_T`` are where their Manhattan-consistent path prefixes
-end; if ``e_L.x >= e_T.x`` and ``e_T.y >= e_L.y`` let ``Rg = (e_T.x, e_L.y)``. Otherwise (or
-if a current path would obey that barrier) ``Rg`` grows from the conflict cell, one column
-or row at a time, while both current Manhattan prefixes still cross the far column and row
-(any ``Rg >= Rs`` is sound; the larger, the longer the barriers). The branches:
+end; if ``e_L.x >= e_T.x`` and ``e_T.y >= e_L.y`` let ``Rg = (e_T.x, e_L.y)`` (the
+start-based rectangle). The **grown** rectangle (``grown=True``; CBS tries it after corridor
+reasoning, which is stronger in aisles) instead grows ``Rg`` from the conflict cell, one
+column or row at a time, while both current Manhattan prefixes still cross the far column
+and row (any ``Rg >= Rs`` is sound; the larger, the longer the barriers). The branches:
 
 * ``L`` may not be at any ``(Rg.x, y)``, ``Rs.y <= y <= Rg.y``, during ``[t, t + r]`` with
   ``t = |(Rg.x, y) - s_L|``;
@@ -72,7 +73,12 @@ def _sign(*values: int) -> int:
 
 
 def rectangle_split(
-    c: Conflict, cells: tuple[np.ndarray, np.ndarray], width: int, height: int, k: int = 0
+    c: Conflict,
+    cells: tuple[np.ndarray, np.ndarray],
+    width: int,
+    height: int,
+    k: int = 0,
+    grown: bool = False,
 ) -> Branches | None:
     """The rectangle split of vertex conflict ``c`` (see the module docstring), or ``None``.
 
@@ -82,6 +88,7 @@ def rectangle_split(
         width: map width (cells).
         height: map height (cells).
         k: robustness (timesteps): the starts' anti-diagonals may differ by up to ``k``.
+        grown: build the rectangle grown from the conflict cell instead of the start-based one.
     """
     if c.kind != "vertex" or abs(c.t_a - c.t_b) > k:
         return None
@@ -107,15 +114,15 @@ def rectangle_split(
         return None
     flip = (fx, fy, width, height, min(1, k - delta))
     rs = (st[0], sl[1])
-    out = None
-    if el[0] >= et[0] and et[1] >= el[1]:
-        out = _branches(c, cells, left, rs, (et[0], el[1]), (sl, st), flip)
-    if out is None:  # the largest rectangle from the conflict cell that both paths cross
-        lo = [_first_entries(cells[who][: ends[who] + 1], fx, fy, width, axis)
-              for who, axis in ((left, 0), (top, 1))]  # fmt: skip
-        w = (fx * (c.cell % width), fy * (c.cell // width))
-        out = _branches(c, cells, left, rs, _grow(w, *lo), (sl, st), flip)
-    return out
+    if not grown:
+        if el[0] >= et[0] and et[1] >= el[1]:
+            return _branches(c, cells, left, rs, (et[0], el[1]), (sl, st), flip)
+        return None
+    # the largest rectangle from the conflict cell that both paths cross
+    lo = [_first_entries(cells[who][: ends[who] + 1], fx, fy, width, axis)
+          for who, axis in ((left, 0), (top, 1))]  # fmt: skip
+    w = (fx * (c.cell % width), fy * (c.cell // width))
+    return _branches(c, cells, left, rs, _grow(w, *lo), (sl, st), flip)
 
 
 def _first_entries(cells: np.ndarray, fx: int, fy: int, width: int, axis: int) -> dict[int, int]:
