@@ -461,3 +461,17 @@ def test_krobust_rectangle_split_offset_starts():
         for kind, cell, t0, t1 in cons:
             assert kind == VERTEX and t0 == t1
             assert t0 == abs(cell % width - start[0]) + abs(cell // width - start[1])
+
+
+def test_grown_rectangle_split():
+    width = 6
+    a = np.array([6, 7, 8, 9, 15, 21, 27])  # (0, 1): east to (3, 1), south to (3, 4)
+    b = np.array([1, 7, 13, 19, 20, 21, 22])  # (1, 0): south to (1, 3), east to (4, 3)
+    c = Conflict("vertex", 0, 1, 7, 7, 1, 1)
+    assert rectangle_split(c, (a, b), width, 6, k=1) is None  # exits not past each other
+    # Rg grows from (1, 1) to (3, 3): a's barrier is column 3, b's row 3, each over [t, t + 1]
+    assert rectangle_split(c, (a, b), width, 6, k=1, grown=True) == [
+        (0, ((VERTEX, 9, 3, 4), (VERTEX, 15, 4, 5), (VERTEX, 21, 5, 6))),
+        (1, ((VERTEX, 19, 3, 4), (VERTEX, 20, 4, 5), (VERTEX, 21, 5, 6))),
+    ]
+    assert rectangle_split(c, (a, b), width, 6, k=0, grown=True)[0][1][0] == (VERTEX, 9, 3, 3)
