@@ -17,6 +17,14 @@ wall-time figures are noisy; the ratios are measured in the same run. With ``--o
 each run is appended to FILE (JSON lines) as it ends and runs already there are reused,
 so a long grid can be stopped and resumed (the table is printed from the file's runs).
 
+``--executors`` picks the columns (default ``adg btpg stpg``; ``adg`` always runs, it is the
+baseline): any registered name, or a variant of :data:`VARIANTS` such as ``stpg-isolated``
+(``stpg`` on ``btpg``'s structure, pairs one fixed visit apart: its default before). Each
+column is the change of mean AET against ``adg``; with ``btpg`` among them, the last
+column is the last executor against ``btpg``. ``--delay-share`` adds, per column, the
+gain as a share of ``adg``'s delay-induced time (its mean AET minus its AET without
+uncertainty, one more run per plan), which is how the switchable-TPG papers report it.
+
 Usage::
 
     python benchmarks/executors.py [--maps warehouse random room] [--robots 100 400]
@@ -41,6 +49,14 @@ from mapf_gym.sim import CommunicationLatency, RandomDelay
 SHARED = Path(__file__).resolve().parents[2] / "shared"
 MAPS = {"warehouse": "warehouse-10-20-10-2-1", "random": "random-64-64-10", "room": "room-64-64-16"}
 EXECUTORS = ("adg", "btpg", "stpg")
+#: Benchmark columns that are a registered executor with options: name -> (executor, options).
+VARIANTS = {"stpg-isolated": ("stpg", {"structure": "isolated"})}
+
+
+def executor_of(column: str) -> tuple[str, dict]:
+    """(registered executor name, executor options) of a benchmark column."""
+    name, options = VARIANTS.get(column, (column, {}))
+    return name, dict(options)
 
 
 def load(map_name: str, robots: int) -> tuple[Plan, object]:
@@ -80,46 +96,72 @@ def load_runs(path: Path | None) -> dict[str, dict]:
     return {r["key"]: r for r in runs}
 
 
+def run_once(plan: Plan, inst: object, unc: object, k: str, seed: int, column: str, done, args):
+    """One execution (or the recorded one): ``{"aet", "contacts", ...}``; appended to --out."""
+    if k not in done:
+        begin = time.perf_counter()
+        name, options = executor_of(column)
+        res = execute(
+            plan, inst, uncertainty=unc, seed=seed, executor=name, executor_options=options
+        )
+        if res.status != "completed":
+            raise SystemExit(f"{k}: {res.status}: {res.message}")
+        done[k] = dict(key=k, aet=res.aet, contacts=int(res.contacts))
+        done[k]["wall_s"] = round(time.perf_counter() - begin, 1)
+        if args.out is not None:
+            with args.out.open("a") as f:
+                f.write(json.dumps(done[k]) + "\n")
+    return done[k]
+
+
 def aet_row(plan: Plan, inst: object, unc: object, key: tuple, args: argparse.Namespace):
-    """Mean adg AET (s); btpg / stpg change against it and stpg against btpg (%); contacts.
+    """Mean adg AET (s); each column's change against it (%); contacts; mean AETs (s).
 
     Each run is appended to ``args.out`` as soon as it ends; runs found there are reused.
     """
     done = load_runs(args.out)
-    aet: dict[str, list[float]] = {e: [] for e in EXECUTORS}
+    aet: dict[str, list[float]] = {e: [] for e in args.executors}
     contacts = 0
     for seed in range(args.seeds):
-        for e in EXECUTORS:
-            k = run_key(*key, seed, e)
-            if k not in done:
-                begin = time.perf_counter()
-                res = execute(plan, inst, uncertainty=unc, seed=seed, executor=e)
-                if res.status != "completed":
-                    raise SystemExit(f"{k}: {res.status}: {res.message}")
-                done[k] = dict(key=k, aet=res.aet, contacts=int(res.contacts))
-                done[k]["wall_s"] = round(time.perf_counter() - begin, 1)
-                if args.out is not None:
-                    with args.out.open("a") as f:
-                        f.write(json.dumps(done[k]) + "\n")
-            aet[e].append(done[k]["aet"])
-            contacts += done[k]["contacts"]
+        for e in args.executors:
+            run = run_once(plan, inst, unc, run_key(*key, seed, e), seed, e, done, args)
+            aet[e].append(run["aet"])
+            contacts += run["contacts"]
     mean = {e: float(np.mean(v)) for e, v in aet.items()}
     base = mean["adg"]
-    rel = [100.0 * (mean[e] / base - 1.0) for e in ("btpg", "stpg")]
-    rel.append(100.0 * (mean["stpg"] / mean["btpg"] - 1.0))
-    return base, rel, contacts
+    rel = [100.0 * (mean[e] / base - 1.0) for e in args.executors[1:]]
+    if "btpg" in args.executors and args.executors[-1] != "btpg":
+        rel.append(100.0 * (mean[args.executors[-1]] / mean["btpg"] - 1.0))
+    return base, rel, contacts, mean
+
+
+def delay_share(plan: Plan, inst: object, short: str, robots: int, mean: dict, args) -> list:
+    """Each column's AET gain over adg as a share (%) of adg's delay-induced time."""
+    done = load_runs(args.out)
+    calm = run_once(
+        plan, inst, None, run_key(short, robots, "none", 0, "adg"), 0, "adg", done, args
+    )
+    induced = mean["adg"] - calm["aet"]
+    return [100.0 * (mean["adg"] - mean[e]) / induced for e in args.executors[1:]]
 
 
 def aet_table(args: argparse.Namespace) -> None:
     """Print mean AET per executor and the change against adg, as a Markdown table."""
-    head = ("map", "robots", "condition", "seeds", "adg AET (s)", "btpg", "stpg")
-    print("| " + " | ".join((*head, "stpg vs btpg", "contacts")) + " |")
-    print("| --- " * (len(head) + 2) + "|")
+    cols = list(args.executors[1:])
+    head = ["map", "robots", "condition", "seeds", "adg AET (s)", *cols]
+    if "btpg" in args.executors and args.executors[-1] != "btpg":
+        head.append(f"{args.executors[-1]} vs btpg")
+    if args.delay_share:
+        head += [f"{c} share of delay" for c in cols]
+    print("| " + " | ".join((*head, "contacts")) + " |")
+    print("| --- " * (len(head) + 1) + "|")
     for robots in args.robots:
         for short in args.maps:
             plan, inst = load(MAPS[short], robots)
             for label, unc in conditions(args):
-                base, rel, contacts = aet_row(plan, inst, unc, (short, robots, label), args)
+                base, rel, contacts, mean = aet_row(plan, inst, unc, (short, robots, label), args)
+                if args.delay_share:
+                    rel += delay_share(plan, inst, short, robots, mean, args)
                 cells = " | ".join(f"{x:+.2f} %" for x in rel)
                 print(
                     f"| {short} | {robots} | {label} | {args.seeds} | {base:.1f} | {cells} | "
@@ -136,15 +178,25 @@ def step_cost(args: argparse.Namespace) -> None:
     built = time.perf_counter()
     orders = passing_orders(adg)
     marked = time.perf_counter()
+    fine = passing_orders(adg, structure="consecutive") if "stpg" in args.executors else None
+    fine_s = time.perf_counter() - marked
     print(
         f"{args.step_robots} robots: ADG build {built - start:.2f} s; passing orders and BTPG "
         f"marking {marked - built:.2f} s ({orders.num_pairs} pairs, "
         f"{int(orders.bidirectional.sum())} bidirectional)"
     )
+    if fine is not None:
+        print(
+            f"  consecutive structure {fine_s:.2f} s ({fine.num_pairs} pairs, "
+            f"{int(fine.bidirectional.sum())} bidirectional)"
+        )
     unc = RandomDelay(max(args.rates), args.duration)
     times, cpus = {}, {}  # wall and process CPU time per step, s
-    for e in EXECUTORS:
-        ex = make_executor(plan, inst, uncertainty=unc, seed=0, adg=adg, executor=e)
+    for e in args.executors:
+        name, options = executor_of(e)
+        ex = make_executor(
+            plan, inst, uncertainty=unc, seed=0, adg=adg, executor=name, executor_options=options
+        )
         ex.warm_up()  # compile every kernel first
         for _ in range(5):
             ex.step()
@@ -155,7 +207,7 @@ def step_cost(args: argparse.Namespace) -> None:
                 break
         times[e] = (time.perf_counter() - begin) / args.steps
         cpus[e] = (time.process_time() - cpu) / args.steps
-    for e in EXECUTORS:
+    for e in args.executors:
         print(
             f"{e}: {1e3 * times[e]:.2f} ms per control step ({times[e] / times['adg']:.2f}x adg); "
             f"CPU {1e3 * cpus[e]:.2f} ms ({cpus[e] / cpus['adg']:.2f}x)"
@@ -173,6 +225,14 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--step-robots", type=int, default=1000)
     ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument(
+        "--executors", nargs="+", default=list(EXECUTORS),
+        help="columns: registered executors or variants (stpg-isolated); adg runs first",
+    )  # fmt: skip
+    ap.add_argument(
+        "--delay-share", action="store_true",
+        help="add each column's gain as a share of adg's delay-induced time",
+    )  # fmt: skip
     ap.add_argument("--skip-aet", action="store_true", help="only the step cost")
     ap.add_argument("--skip-steps", action="store_true", help="only the AET table")
     ap.add_argument(
@@ -180,6 +240,7 @@ def main() -> None:
         help="append each run to this JSON-lines file, and reuse the runs found in it",
     )  # fmt: skip
     args = ap.parse_args()
+    args.executors = ["adg", *(e for e in args.executors if e != "adg")]
     print("(machine shared with other jobs: wall times are noisy, ratios are same-run)")
     if not args.skip_aet:
         aet_table(args)

@@ -30,7 +30,7 @@ class ADG(ADGData):
     def __init__(self, *args: Any, **kwargs: Any):
         super().__init__(*args, **kwargs)
         self._features: dict[str, float | int] | None = None
-        self._passing: PassingOrders | None = None
+        self._passing: dict[str, PassingOrders] = {}
 
     def tracker(self) -> ADGTracker:
         """Fresh execution bookkeeping (nothing complete yet)."""
@@ -48,11 +48,12 @@ class ADG(ADGData):
         """The ADG as a ``networkx.DiGraph`` (see :func:`mapf_gym.adg.export.to_networkx`)."""
         return to_networkx(self)
 
-    def passing_orders(self) -> PassingOrders:
+    def passing_orders(self, structure: str = "isolated") -> PassingOrders:
         """The switchable type-2 dependencies (built on first use, then shared).
 
-        See :class:`mapf_gym.adg.passing.PassingOrders`.
+        See :class:`mapf_gym.adg.passing.PassingOrders`; ``structure`` is one of
+        :data:`mapf_gym.adg.passing.STRUCTURES`.
         """
-        if self._passing is None:
-            self._passing = passing_orders(self)
-        return self._passing
+        if structure not in self._passing:
+            self._passing[structure] = passing_orders(self, structure=structure)
+        return self._passing[structure]

@@ -22,6 +22,17 @@ of the marked pairs ever has a cycle, so executing them first-come-first-served 
 deadlock. The check is the incremental one of :func:`~mapf_gym.adg.passing_kernels.reaches`
 (a bounded search from ``a_X`` for ``d_Y``, never a rebuild); it is conservative (a path
 through both directions of one pair also counts), so some safe pairs stay fixed.
+
+Two structures (:data:`STRUCTURES`): ``"isolated"`` (above, the default) and
+``"consecutive"``: every consecutive visit pair of two robots at a location is a pair, as in
+the switchable TPG (Berndt et al. 2023). Pairs then share visits, and the order of visits
+two and three apart is made explicit (``d_u -> a_w`` for every such ``u`` before ``w``).
+Two pairs sharing a visit can then never both be reversed (that closes a cycle through the
+explicit dependency, or through the robot's own order when the same robot visits on both
+sides), so every acyclic choice of directions swaps disjoint neighbours only. Then every
+two visits next to each other in the new order were at most three apart, and their order
+is on: any acyclic choice keeps every visit of the location ordered. An arrival may gate
+two pairs (``gate`` and ``gate_alt``); the bidirectional ones never share a visit.
 """
 
 from __future__ import annotations
@@ -33,12 +44,15 @@ import numpy as np
 
 from mapf_gym.adg.arrays import PairState, argsort_stable, csr
 from mapf_gym.adg.switching import PassingTracker
+from mapf_gym.errors import ADGCycleError, ConfigError
 
 if TYPE_CHECKING:  # pragma: no cover
     from mapf_gym.adg.graph import ADGData
 
 #: Most actions one cycle check scans before it gives up (and keeps the pair fixed).
 CHECK_BUDGET = 20_000
+#: The switchable structures :func:`passing_orders` builds (see the module docstring).
+STRUCTURES = ("isolated", "consecutive")
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,7 +71,8 @@ class PassingOrders:
         pair_arrive, pair_depart: int ``[P, 2]``: ``(a_X, a_Y)``, ``(d_X, d_Y)``.
         pair_edge: int ``[P, 2]``: successor entries of ``d_X -> a_Y`` and ``d_Y -> a_X``.
         bidirectional: bool ``[P]``: may stay open (BTPG marking).
-        gate: int ``[A]``: the pair whose arrival each action is, or -1.
+        gate: int ``[A]``: the pair whose arrival each action is, or -1 (the open one, if
+            any, else preferably the one where it is the plan's first robot's arrival).
         planned_time: float ``[A]`` (plan time units).
         pair_state: int8 ``[P]``, the initial states (see :meth:`with_states`).
         lookahead: ``(first, second[, hold[, margin]])``: the plan's first (second) robot
@@ -65,6 +80,9 @@ class PassingOrders:
             before its arrival; ``hold`` see :meth:`with_states`; ``margin >= 0``: the
             second robot claims only while the first one's next action is more than
             ``margin`` actions before the first's arrival (-1: no such condition).
+        gate_alt: int ``[A]``: the other pair whose arrival each action is, or -1
+            (``"consecutive"`` only; ``None``: none).
+        structure: one of :data:`STRUCTURES`.
     """
 
     offsets: np.ndarray
@@ -85,6 +103,8 @@ class PassingOrders:
     planned_time: np.ndarray
     pair_state: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int8))
     lookahead: tuple[int, ...] = (3, 0)
+    gate_alt: np.ndarray | None = None
+    structure: str = "isolated"
 
     @property
     def num_pairs(self) -> int:
@@ -180,27 +200,103 @@ def _pairs(loc, robot, arrive, depart):
     return loc[k], arr, dep, extra_src, extra_dst
 
 
-def passing_orders(adg: ADGData, budget: int = CHECK_BUDGET) -> PassingOrders:
+def _consecutive_pairs(loc, robot, arrive, depart):
+    """Every consecutive visit pair and the explicit orders two and three visits apart."""
+    n = len(loc)
+    k = np.flatnonzero(
+        (loc[:-1] == loc[1:]) & (robot[:-1] != robot[1:]) & (arrive[:-1] >= 0) & (depart[1:] >= 0)
+    )
+    src, dst = [], []
+    for gap in (2, 3):
+        u = np.arange(max(n - gap, 0))
+        w = u + gap
+        ok = (loc[u] == loc[w]) & (robot[u] != robot[w]) & (depart[u] >= 0) & (arrive[w] >= 0)
+        src.append(depart[u[ok]])
+        dst.append(arrive[w[ok]])
+    arr = np.stack([arrive[k], arrive[k + 1]], axis=1).astype(np.int64)
+    dep = np.stack([depart[k], depart[k + 1]], axis=1).astype(np.int64)
+    return loc[k], arr, dep, np.concatenate(src), np.concatenate(dst)
+
+
+def _gates(arr: np.ndarray, marked: np.ndarray, num_actions: int) -> tuple[np.ndarray, ...]:
+    """``(gate, gate_alt)`` of the ``"consecutive"`` structure (see :class:`PassingOrders`).
+
+    Raises:
+        ADGCycleError: two bidirectional pairs share a visit (the marking rules it out:
+            both reversed would close a cycle).
+    """
+    ids = np.arange(len(arr))
+    gate = np.full(num_actions, -1, dtype=np.int64)
+    alt = gate.copy()
+    gate[arr[:, 1]] = ids
+    gate[arr[:, 0]] = ids  # a visit's own pair with the next visit wins
+    for side in (0, 1):
+        other = gate[arr[:, side]] != ids
+        alt[arr[other, side]] = ids[other]
+    if (np.bincount(arr[marked].ravel(), minlength=num_actions) > 1).any():
+        raise ADGCycleError("BTPG marking: two bidirectional pairs share a visit")
+    for side in (0, 1):
+        a = arr[marked, side]
+        swap = gate[a] != ids[marked]
+        alt[a[swap]], gate[a[swap]] = gate[a[swap]], ids[marked][swap]
+    return gate, alt
+
+
+def _isolated_marks(adg: ADGData, budget: int) -> np.ndarray:
+    """Arrivals ``(a_X, a_Y)`` of the ``"isolated"`` structure's bidirectional pairs, ``[k, 2]``.
+
+    The ``"consecutive"`` structure leaves open only these (each still checked on its own
+    graph): its own marking opened more pairs, and the extra first-come-first-served
+    passes made ``stpg`` slower than ``adg`` without uncertainty on a shared plan
+    (maze-32-32-4, 100 robots: AET 312.63 s against 312.52 s), which the isolated
+    marking, with ``btpg``'s lookahead and margin, never was.
+    """
+    build = getattr(adg, "passing_orders", None)  # the ADG's own, built once
+    iso = build() if build and budget == CHECK_BUDGET else passing_orders(adg, budget)
+    return iso.pair_arrive[iso.bidirectional]
+
+
+def passing_orders(
+    adg: ADGData,
+    budget: int = CHECK_BUDGET,
+    structure: str = "isolated",
+    candidates: np.ndarray | None = None,
+) -> PassingOrders:
     """Build the switchable dependency graph of ``adg`` and mark its bidirectional pairs.
 
     Args:
         adg: the graph (a valid plan's ADG, acyclic).
         budget: most actions one cycle check may scan (beyond it the pair stays fixed).
+        structure: which visit pairs are switchable, one of :data:`STRUCTURES`.
+        candidates: int ``[k, 2]`` arrivals ``(a_X, a_Y)`` of the only pairs that may be
+            marked bidirectional (``None``: every pair may; ``"consecutive"`` then takes the
+            ``"isolated"`` marking's, see :func:`_isolated_marks`).
 
     Returns:
         The :class:`PassingOrders`, every pair forward (use :meth:`~PassingOrders.with_states`
         to open the bidirectional ones).
+
+    Raises:
+        ConfigError: an unknown ``structure``.
     """
+    if structure not in STRUCTURES:
+        raise ConfigError(f"structure must be one of {', '.join(STRUCTURES)}, got {structure!r}")
     a = adg.num_actions
     visits = _visits(adg)
     c_src, c_dst = _chain_edges(*visits)
-    p_loc, arr, dep, x_src, x_dst = _pairs(*visits)
+    fine = structure == "consecutive"
+    p_loc, arr, dep, x_src, x_dst = (_consecutive_pairs if fine else _pairs)(*visits)
     w = max(a, 1)
     kept = ~np.isin(c_src * w + c_dst, dep[:, 0] * w + arr[:, 1])  # the pairs' own: below
-    src = np.concatenate([c_src[kept], dep[:, 0], dep[:, 1], x_src]).astype(np.int64)
-    dst = np.concatenate([c_dst[kept], arr[:, 1], arr[:, 0], x_dst]).astype(np.int64)
+    fixed_src, fixed_dst = c_src[kept], c_dst[kept]
+    if fine:  # the explicit orders may repeat chain edges: keep one of each
+        key = np.unique(np.concatenate([fixed_src * w + fixed_dst, x_src * w + x_dst]))
+        fixed_src, fixed_dst = key // w, key % w
+        x_src = x_dst = np.zeros(0, dtype=np.int64)
+    src = np.concatenate([fixed_src, dep[:, 0], dep[:, 1], x_src]).astype(np.int64)
+    dst = np.concatenate([fixed_dst, arr[:, 1], arr[:, 0], x_dst]).astype(np.int64)
     on = np.ones(len(src), dtype=bool)
-    nk, npairs = int(kept.sum()), len(p_loc)
+    nk, npairs = len(fixed_src), len(p_loc)
     on[nk + npairs : nk + 2 * npairs] = False  # reverse directions start off
     order = argsort_stable(src)
     position = np.empty(len(src), dtype=np.int64)
@@ -211,26 +307,34 @@ def passing_orders(adg: ADGData, budget: int = CHECK_BUDGET) -> PassingOrders:
     in_ptr, in_pos = csr(dst[order], np.arange(len(src)), a)
     ids = np.arange(npairs)
     pair_edge = np.stack([position[nk + ids], position[nk + npairs + ids]], axis=1)
-    gate = np.full(a, -1, dtype=np.int64)
-    gate[arr[:, 0]] = ids
-    gate[arr[:, 1]] = ids
     robot_of = np.asarray(adg.robot, dtype=np.int64)
     ends = np.ascontiguousarray(adg.offsets[1:], dtype=np.int64)
     t = np.asarray(adg.planned_time, dtype=np.float64)
     try_order = np.argsort(t[dep[:, 1]], kind="stable") if npairs else ids
+    if fine and candidates is None:
+        candidates = _isolated_marks(adg, budget)
+    if candidates is not None:
+        keep = np.isin(arr[try_order, 0] * w + arr[try_order, 1], candidates @ np.array([w, 1]))
+        try_order = try_order[keep]
     from mapf_gym.adg.passing_kernels import mark_bidirectional
 
     marked = mark_bidirectional(
         try_order, arr, dep, pair_edge, int(budget), robot_of, ends, t, out_ptr, succ,
         edge_on.copy(),
     )  # fmt: skip
+    if fine:
+        gate, gate_alt = _gates(arr, marked, a)
+    else:
+        gate, gate_alt = np.full(a, -1, dtype=np.int64), np.full(a, -1, dtype=np.int64)
+        gate[arr[:, 0]] = ids
+        gate[arr[:, 1]] = ids
     arrays = dict(
         offsets=np.asarray(adg.offsets, dtype=np.int64), robot=robot_of, out_ptr=out_ptr,
         type2_dst=succ, edge_src=edge_src, in_ptr=in_ptr, in_src=edge_src[in_pos],
         in_pos=in_pos, edge_on=edge_on, pair_loc=p_loc.astype(np.int64), pair_arrive=arr,
         pair_depart=dep, pair_edge=pair_edge, bidirectional=marked, gate=gate, planned_time=t,
-        pair_state=np.zeros(npairs, dtype=np.int8),
+        pair_state=np.zeros(npairs, dtype=np.int8), gate_alt=gate_alt,
     )  # fmt: skip
     for value in arrays.values():
         value.setflags(write=False)
-    return PassingOrders(**arrays)
+    return PassingOrders(**arrays, structure=structure)

@@ -28,8 +28,9 @@ class WindowPrediction:
     """Predictions over a receding window (a mixin of the passing tracker).
 
     A mixin: ``orders``, ``_edge_on``, ``_pair_state``, ``_delivered``, ``_robot_of``,
-    ``_next``, ``_front``, ``_ends``, ``_gate``, ``_out_ptr``, ``_succ`` and ``_total`` are
-    the tracker's; :meth:`_init_prediction` sets up the scratch arrays.
+    ``_next``, ``_front``, ``_ends``, ``_gate``, ``_gate_alt``, ``_pair_arrive``, ``_out_ptr``,
+    ``_succ``, ``_pair_state0`` and ``_total`` are the tracker's; :meth:`_init_prediction`
+    sets up the scratch arrays.
 
     Attributes:
         horizon: actions per robot the predictions look ahead (a receding horizon).
@@ -46,14 +47,12 @@ class WindowPrediction:
         self.last_touched = self._touched
         self.last_gainers = np.zeros(0, dtype=np.int64)
         self._waited = np.zeros(a, dtype=np.int64)
-        self._gate_side = np.full(a, -1, dtype=np.int8)  # side of the pair arriving, or -1
-        for side in (0, 1):
-            self._gate_side[self.orders.pair_arrive[:, side]] = side
         self._succ_robot = self._robot_of[self._succ].astype(np.int32)  # [E]
         per_action = (np.zeros(a, dtype=np.int32), np.zeros(a, dtype=np.int32))
         per_robot = (np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n, dtype=np.int64))
         lists = (np.zeros(n + a, dtype=np.int64), np.zeros(len(self._succ), dtype=np.int32))
         self._predict_scratch = (*per_action, *per_robot, *lists)
+        self._open0 = np.flatnonzero(self._pair_state0 == PAIR_OPEN)  # open at a reset
 
     def prediction_flags(self, out: np.ndarray | None = None) -> np.ndarray:
         """A copy of the dependency flags with both directions of every open pair off.
@@ -66,7 +65,8 @@ class WindowPrediction:
         flags = self._edge_on.copy() if out is None else out
         if out is not None:
             np.copyto(out, self._edge_on)
-        flags[self.orders.pair_edge[np.flatnonzero(self._pair_state == PAIR_OPEN)]] = False
+        opened = self._open0[self._pair_state[self._open0] == PAIR_OPEN]  # never reopened
+        flags[self.orders.pair_edge[opened]] = False
         return flags
 
     def predict(
@@ -101,7 +101,8 @@ class WindowPrediction:
         waited = self._waited
         total, count = _reorder_kernels().predict_finish(
             float(now), start_delay, duration, *args, self._succ_robot, on, self._gate,
-            self._gate_side, self._pair_state, out, waited, *self._predict_scratch,
+            self._gate_alt, self._pair_arrive, self._pair_state, out, waited,
+            *self._predict_scratch,
         )  # fmt: skip
         if gains is not None:
             self._gains(now, start_delay, duration, out, on, gains, waited[:count])
@@ -143,7 +144,7 @@ class WindowPrediction:
         o = self.orders
         graph = (o.pair_arrive, o.pair_depart, o.pair_edge, on, o.edge_src)
         state = (o.in_ptr, o.in_pos, self._delivered, self._front, self._robot_of)
-        window = (self._next, self.window_end(), self._gate, gains, waited)
+        window = (self._next, self.window_end(), self._gate, self._gate_alt, gains, waited)
         self.last_gainers = _reorder_kernels().pair_gains(
             float(now), start_delay, duration, finish, self._pair_state, *graph, *state, *window
         )

@@ -17,11 +17,17 @@ from numba import njit
 from mapf_gym.adg.passing_kernels import reaches
 
 
+@njit(cache=True, inline="always")
+def _second_of(u, p, pair_arrive, state):  # pragma: no cover - compiled
+    """Whether ``u`` is the arrival of the robot passing second at fixed pair ``p`` (-1: no)."""
+    return p >= 0 and state[p] <= 1 and pair_arrive[p, 1 - state[p]] == u
+
+
 @njit(cache=True)
 def predict_finish(
     now, start_delay, duration, delivered, robot_of, first, limit, succ_ptr, succ, succ_robot,
-    edge_on, gate, gate_side, state, finish, waited, pend, live_ptr, pos, chain, live_end,
-    stack, live,
+    edge_on, gate, gate_alt, pair_arrive, state, finish, waited, pend, live_ptr, pos, chain,
+    live_end, stack, live,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Predicted finish time of the actions in a receding window (longest paths).
 
@@ -43,9 +49,9 @@ def predict_finish(
     ``pos`` (int), ``chain`` (float), ``live_end`` (int) are ``[N]``, ``stack`` int
     ``[N + A]`` and ``live`` int ``[E]``, any contents. With a cycle, the finish times of
     the actions on or after it are left unspecified. ``waited`` (int ``[A]``) receives the
-    second robots' arrivals (``gate``: the pair whose arrival each action is, ``gate_side``
-    its side; ``state``: the pair states) that start later than their robot's previous
-    action ends (or than the robot can start), for :func:`pair_gains`.
+    second robots' arrivals (``gate`` and ``gate_alt``: the pairs whose arrival each action
+    is; ``pair_arrive``, ``state``: the pairs' arrivals and states) that start later than
+    their robot's previous action ends (or than the robot can start), for :func:`pair_gains`.
 
     Returns:
         (sum over robots of the predicted finish of their window's last action, s, ``now``
@@ -96,7 +102,9 @@ def predict_finish(
             finish[u] = f
             done += 1
             if gate[u] >= 0 and f - duration[u] > (t if t > -np.inf else now + start_delay[r]):
-                if gate_side[u] == 1 - state[gate[u]]:  # the second robot's arrival
+                if _second_of(u, gate[u], pair_arrive, state) or _second_of(
+                    u, gate_alt[u], pair_arrive, state
+                ):  # the second robot's arrival
                     waited[num_waited] = u
                     num_waited += 1
             stop = live_ptr[u + 1] if u + 1 < end else live_end[r]
@@ -123,7 +131,8 @@ def predict_finish(
 @njit(cache=True)
 def pair_gains(
     now, start_delay, duration, finish, state, pair_arrive, pair_depart, pair_edge, edge_on,
-    edge_src, in_ptr, in_pos, delivered, front, robot_of, first, limit, gate, gains, waited,
+    edge_src, in_ptr, in_pos, delivered, front, robot_of, first, limit, gate, gate_alt, gains,
+    waited,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Predicted gain (s) of reversing each fixed, unsettled pair; ``-inf`` for the others.
 
@@ -133,7 +142,8 @@ def pair_gains(
     first robot would wait ``max(0, R_s + visit_s - S_f)``. The gain is the difference, a
     local estimate that the caller checks against the whole prediction. Only pairs whose
     four actions lie inside the prediction window ``first[r]:limit[r]`` of their robot
-    count (``gate``: the pair whose arrival each action is, or -1); as in the prediction,
+    count (``gate``, ``gate_alt``: the pairs whose arrival each action is, or -1; the
+    better of two counts when an arrival is the second of both); as in the prediction,
     dependencies from beyond the window are ignored. The second arrivals examined are
     ``waited`` (int ``[k]``: the pair arrivals :func:`predict_finish` saw wait), or every
     action of the window, robot by robot, when ``waited`` holds -1 alone.
@@ -151,10 +161,18 @@ def pair_gains(
         for i in range(lo, hi):
             a_s = i if scan else waited[i]
             g = _gain_at(
-                a_s, robot_of[a_s], now, start_delay, duration, finish, state, pair_arrive,
+                a_s, gate[a_s], now, start_delay, duration, finish, state, pair_arrive,
                 pair_depart, pair_edge, edge_on, edge_src, in_ptr, in_pos, delivered, front,
-                robot_of, first, limit, gate,
+                robot_of, first, limit,
             )  # fmt: skip
+            if gate_alt[a_s] >= 0:
+                h = _gain_at(
+                    a_s, gate_alt[a_s], now, start_delay, duration, finish, state,
+                    pair_arrive, pair_depart, pair_edge, edge_on, edge_src, in_ptr, in_pos,
+                    delivered, front, robot_of, first, limit,
+                )  # fmt: skip
+                if h[1] >= 0 and (g[1] < 0 or h[0] > g[0]):
+                    g = h
             if g[1] < 0:
                 continue
             gains[g[1]] = g[0]
@@ -167,11 +185,18 @@ def pair_gains(
 
 @njit(cache=True, inline="always")
 def _gain_at(
-    a_s, r, now, start_delay, duration, finish, state, pair_arrive, pair_depart, pair_edge,
-    edge_on, edge_src, in_ptr, in_pos, delivered, front, robot_of, first, limit, gate,
+    a_s, p, now, start_delay, duration, finish, state, pair_arrive, pair_depart, pair_edge,
+    edge_on, edge_src, in_ptr, in_pos, delivered, front, robot_of, first, limit,
 ):  # fmt: skip  # pragma: no cover - compiled
-    """(gain, pair) of :func:`pair_gains` with ``a_s`` as the second arrival, else (0, -1)."""
+    """(gain, pair) of :func:`pair_gains` with ``a_s`` the second arrival of ``p``, else (0, -1)."""
     none = (0.0, -1)
+    if p < 0 or state[p] > 1:
+        return none  # not a pair's arrival, or its pair is open
+    f = state[p]
+    s = 1 - f
+    if pair_arrive[p, s] != a_s:
+        return none  # the first robot's arrival
+    r = robot_of[a_s]
     if delivered[a_s]:
         return none
     ready = now + start_delay[r]  # without the pair: after the robot's previous action
@@ -180,13 +205,6 @@ def _gain_at(
     start_s = finish[a_s] - duration[a_s]
     if start_s <= ready:
         return none  # no wait: the other dependencies only make it ready later
-    p = gate[a_s]
-    if p < 0 or state[p] > 1:
-        return none  # not a pair's arrival, or its pair is open
-    f = state[p]
-    s = 1 - f
-    if pair_arrive[p, s] != a_s:
-        return none  # the first robot's arrival
     a_f, d_s = pair_arrive[p, f], pair_depart[p, s]
     if a_f < front[robot_of[a_f]] or delivered[a_f]:
         return none  # settled: the first robot is released into the location

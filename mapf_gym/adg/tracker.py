@@ -121,7 +121,8 @@ class ADGTracker:
 
         A graph of switchable passing orders (:class:`~mapf_gym.adg.passing.PassingOrders`)
         provides ``edge_on`` (initial flag of each successor entry), ``pair_state``,
-        ``gate`` (the pair gating each action, or -1), ``pair_arrive``, ``pair_edge``,
+        ``gate`` (the pair gating each action, or -1), optionally ``gate_alt`` (a second
+        one), ``pair_arrive``, ``pair_edge``,
         ``in_pos`` (the successor entry of each predecessor entry) and ``lookahead``.
         """
         e, a = len(self._succ), self._total
@@ -129,6 +130,8 @@ class ADGTracker:
         states = getattr(graph, "pair_state", np.zeros(0, dtype=np.int8))
         self._pair_state0 = np.asarray(states, dtype=np.int8)
         self._gate = np.asarray(getattr(graph, "gate", np.full(a, -1)), dtype=np.int64)
+        alt = getattr(graph, "gate_alt", None)  # a second pair per arrival, or none
+        self._gate_alt = np.full(a, -1, dtype=np.int64) if alt is None else np.asarray(alt)
         pairs = np.zeros((0, 2), dtype=np.int64)
         self._pair_arrive = np.asarray(getattr(graph, "pair_arrive", pairs), dtype=np.int64)
         self._pair_edge = np.asarray(getattr(graph, "pair_edge", pairs), dtype=np.int64)
@@ -164,6 +167,7 @@ class ADGTracker:
             self._pair_arrive,
             self._pair_edge,
             self._look,
+            self._gate_alt,
         )
 
     def _static(self) -> list[int]:

@@ -36,6 +36,8 @@ K_PENDING, K_DELIVERED, K_NEXT, K_RELEASED_END, K_COUNT = range(5)
 K_SUCC_PTR, K_SUCC, K_ROBOT, K_ENDS = range(5, 9)
 # switchable passing orders: edge flags and pair states (mutable), gates and pairs (static)
 K_EDGE_ON, K_PAIR_STATE, K_GATE, K_PAIR_ARRIVE, K_PAIR_EDGE, K_LOOKAHEAD = range(9, 15)
+# the second pair an arrival gates (the "consecutive" structure's visits join two pairs)
+K_GATE_ALT = 15
 
 
 @njit(cache=True)
@@ -56,17 +58,27 @@ def _claimable(g, state):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def _first_of_fixed(g, p, state):  # pragma: no cover - compiled
+    """Whether ``g`` is the arrival of the robot passing first at fixed pair ``p`` (-1: no)."""
+    if p < 0:
+        return False
+    side = state[K_PAIR_STATE][p]
+    return side != PAIR_OPEN and state[K_PAIR_ARRIVE][p, side] == g
+
+
+@njit(cache=True)
 def _held(g, hold, state):  # pragma: no cover - compiled
     """Whether ``g`` is the first robot's arrival of a fixed pair, still held back.
 
     The release waits until the robot is within ``hold`` actions, which keeps the pair's
     order switchable (:meth:`~mapf_gym.adg.switching.PassingTracker.flip`) till then.
     """
-    p = state[K_GATE][g]
-    if p < 0:
+    if state[K_GATE][g] < 0:
         return False
-    side = state[K_PAIR_STATE][p]
-    if side == PAIR_OPEN or state[K_PAIR_ARRIVE][p, side] != g:
+    if not (
+        _first_of_fixed(g, state[K_GATE][g], state)
+        or _first_of_fixed(g, state[K_GATE_ALT][g], state)
+    ):
         return False
     return state[K_NEXT][state[K_ROBOT][g]] < g - hold
 

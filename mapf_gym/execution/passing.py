@@ -50,8 +50,8 @@ if TYPE_CHECKING:  # pragma: no cover
 SEARCHES = ("search", "greedy")
 
 
-def passing_orders_of(adg: ActionGraph) -> PassingOrders:
-    """The graph's switchable passing orders.
+def passing_orders_of(adg: ActionGraph, structure: str = "isolated") -> PassingOrders:
+    """The graph's switchable passing orders (``structure``: see :mod:`mapf_gym.adg.passing`).
 
     Raises:
         ConfigError: if the graph has none (it is not a :class:`mapf_gym.adg.ADG`).
@@ -61,7 +61,7 @@ def passing_orders_of(adg: ActionGraph) -> PassingOrders:
         raise ConfigError(
             f"this executor needs an ADG with passing orders, got {type(adg).__name__}"
         )
-    return build()
+    return build() if structure == "isolated" else build(structure)
 
 
 def _non_negative(name: str, value: float) -> float:
@@ -150,6 +150,9 @@ class STPGExecutor(BTPGExecutor):
             so that the order stays switchable until then.
         lookahead, reverse_lookahead, reverse_margin: as for :class:`BTPGExecutor` (open
             pairs).
+        structure: which visit pairs are switchable: ``"consecutive"`` (every consecutive
+            visit pair, the default) or ``"isolated"`` (pairs one fixed visit apart, as
+            ``btpg``'s), see :mod:`mapf_gym.adg.passing`.
         **kwargs: the keyword options of :class:`ADGExecutor`.
 
     Attributes:
@@ -177,8 +180,15 @@ class STPGExecutor(BTPGExecutor):
         min_interval: float = 2.0,
         open_bidirectional: bool = True,
         hold: int = 3,
+        structure: str = "consecutive",
         **kwargs: float | None,
     ):
+        from mapf_gym.adg.passing import STRUCTURES
+
+        if structure not in STRUCTURES:
+            names = ", ".join(STRUCTURES)
+            raise ConfigError(f"structure must be one of {names}, got {structure!r}")
+        self.structure = structure
         if period is not None and not _non_negative("period", period) > 0:
             raise ConfigError(f"period must be positive, got {period}")
         if search not in SEARCHES:
@@ -201,7 +211,7 @@ class STPGExecutor(BTPGExecutor):
         from mapf_gym.adg.reorder import Buffers
 
         self._duration = np.ascontiguousarray(nominal_durations(adg, self.robot))
-        orders = passing_orders_of(adg)
+        orders = passing_orders_of(adg, self.structure)
         tr = orders.with_states(self.open_bidirectional, self.lookahead, self.hold).tracker()
         self._buffers = Buffers.of(tr)  # the rounds' predictions, reused
         return tr
@@ -213,6 +223,7 @@ class STPGExecutor(BTPGExecutor):
         delay = np.zeros(self.num_robots)
         finish = np.empty(len(self._duration))
         tr.predict(0.0, delay, self._duration, finish=finish)
+        tr.predict(0.0, delay, self._duration, finish=finish, gains=np.empty(len(tr.pair_state)))
         tr.flip_gains(0.0, delay, self._duration, finish)
         none = np.zeros(0, dtype=np.int64)
         tr.raise_prediction(finish, finish.copy(), self._duration, none, tr.edge_flags(), 1)

@@ -125,13 +125,31 @@ def test_stop_clocks_kernel_equals_the_array_expression():
 
 
 def test_stpg_options_are_checked(plans, instance):
-    for bad, match in (({"search": "nope"}, "search must be one of"), ({"hold": -1}, "hold")):
+    bads = (({"search": "nope"}, "search must be one of"), ({"hold": -1}, "hold"))
+    for bad, match in (*bads, ({"structure": "nope"}, "structure must be one of")):
         with pytest.raises(ConfigError, match=match):
             make_executor(plans["standard"], instance, executor="stpg", executor_options=bad)
     ex = make_executor(
         plans["standard"], instance, executor="stpg", executor_options={"hold": None}
     )
     assert ex.tracker.orders.lookahead[2] == -1
+    assert ex.tracker.orders.structure == "consecutive"  # the default
+
+
+@pytest.mark.parametrize("model", ["standard", "kinodynamic"])
+def test_stpg_on_the_isolated_structure(plans, instance, model):
+    """``structure="isolated"`` (btpg's pairs): safe under delays and latency, and it switches."""
+    unc = RandomDelay(0.1, 5.0) + CommunicationLatency(0.3, 0.2)
+    opts = {"structure": "isolated", "period": 2.0}
+    ex = make_executor(
+        plans[model], instance, uncertainty=unc, seed=2, executor="stpg", executor_options=opts
+    )
+    fine = make_executor(plans[model], instance, executor="stpg").tracker.orders
+    assert ex.tracker.orders.structure == "isolated"
+    assert ex.tracker.orders.num_pairs < fine.num_pairs
+    while not ex.step():
+        pass
+    assert ex.status == "completed" and ex.num_rounds > 0 and ex.world.contacts == 0
 
 
 def test_btpg_claims_and_exposes_pair_states(plans, instance):
