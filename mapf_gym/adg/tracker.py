@@ -16,16 +16,17 @@ Two ways in, over one set of state arrays (so they may be mixed freely):
   completions reach the bookkeeping after a random communication latency.
 
 The Python path reads and writes the numpy state through memoryviews (close to list speed).
+The graph arrays it reads (raw dependency lists, pass gates) are gathered by
+:mod:`mapf_gym.adg.tracker_graph`.
 """
 
 from __future__ import annotations
 
-from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from mapf_gym.adg.arrays import PAIR_OPEN, csr
+from mapf_gym.adg.tracker_graph import graph_from_edges, held_at_start, pass_gates
 from mapf_gym.errors import ExecutionError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -96,51 +97,15 @@ class ADGTracker:
         Raises:
             ExecutionError: offsets decrease, or an edge names an action that does not exist.
         """
-        off = np.asarray(offsets, dtype=np.int64)
-        src = np.asarray(edge_src, dtype=np.int64).reshape(-1)
-        dst = np.asarray(edge_dst, dtype=np.int64).reshape(-1)
-        if len(off) == 0 or off[0] != 0 or (np.diff(off) < 0).any():
-            raise ExecutionError(f"offsets must start at 0 and not decrease, got {off.tolist()}")
-        a = int(off[-1])
-        for name, arr in (("edge_src", src), ("edge_dst", dst)):
-            bad = np.flatnonzero((arr < 0) | (arr >= a))
-            if len(bad) or len(src) != len(dst):
-                what = f"{arr[bad[0]]}" if len(bad) else f"{len(arr)} entries"
-                raise ExecutionError(f"{name}: bad action {what} (there are {a} actions)")
-        out_ptr, succ = csr(src, dst, a)
-        in_ptr, in_src = csr(dst, src, a)
-        robot = np.repeat(np.arange(len(off) - 1, dtype=np.int64), np.diff(off))
-        arrays = {"offsets": off.copy(), "robot": robot, "out_ptr": out_ptr, "type2_dst": succ}
-        arrays.update(in_ptr=in_ptr, in_src=in_src)
-        for value in arrays.values():
-            value.setflags(write=False)  # as an ADG's: one compiled kernel signature
-        return cls(SimpleNamespace(**arrays))
+        return cls(graph_from_edges(offsets, edge_src, edge_dst))
 
     def _init_passing(self, graph: Any) -> None:
-        """Dependency flags and pass gates: all on and none for a plain ADG.
-
-        A graph of switchable passing orders (:class:`~mapf_gym.adg.passing.PassingOrders`)
-        provides ``edge_on`` (initial flag of each successor entry), ``pair_state``,
-        ``gate`` (the pair gating each action, or -1), optionally ``gate_alt`` (a second
-        one), ``pair_arrive``, ``pair_edge``,
-        ``in_pos`` (the successor entry of each predecessor entry) and ``lookahead``.
-        """
-        e, a = len(self._succ), self._total
-        self._edge_on0 = np.asarray(getattr(graph, "edge_on", np.ones(e, dtype=bool)), dtype=bool)
-        states = getattr(graph, "pair_state", np.zeros(0, dtype=np.int8))
-        self._pair_state0 = np.asarray(states, dtype=np.int8)
-        self._gate = np.asarray(getattr(graph, "gate", np.full(a, -1)), dtype=np.int64)
-        alt = getattr(graph, "gate_alt", None)  # a second pair per arrival, or none
-        self._gate_alt = np.full(a, -1, dtype=np.int64) if alt is None else np.asarray(alt)
-        pairs = np.zeros((0, 2), dtype=np.int64)
-        self._pair_arrive = np.asarray(getattr(graph, "pair_arrive", pairs), dtype=np.int64)
-        self._pair_edge = np.asarray(getattr(graph, "pair_edge", pairs), dtype=np.int64)
-        self._in_pos = getattr(graph, "in_pos", None)
-        look = np.asarray(getattr(graph, "lookahead", (0, 0)), dtype=np.int64).reshape(-1)
-        # (first, second, hold, reverse margin); -1: fixed pairs never held, no margin
-        self._look = np.full(4, -1, dtype=np.int64)
-        self._look[:2] = look[:2]
-        self._look[2 : len(look)] = look[2:4]
+        """Dependency flags and pass gates (:func:`~.tracker_graph.pass_gates`)."""
+        gates = pass_gates(graph, len(self._succ), self._total)
+        self._edge_on0, self._pair_state0 = gates.edge_on, gates.pair_state
+        self._gate, self._gate_alt = gates.gate, gates.gate_alt
+        self._pair_arrive, self._pair_edge = gates.pair_arrive, gates.pair_edge
+        self._in_pos, self._look = gates.in_pos, gates.look
         self._gated = len(self._pair_state0) > 0
         self._edge_on = self._edge_on0.copy()
         self._pair_state = self._pair_state0.copy()
@@ -209,13 +174,9 @@ class ADGTracker:
 
     def _held0(self) -> np.ndarray:
         """Arrivals held back at the start (see ``hold`` in :mod:`.tracker_kernels`), bool [A]."""
-        held = np.zeros(self._total, dtype=bool)
-        hold = int(self._look[2])
-        fixed = np.flatnonzero(self._pair_state != PAIR_OPEN)
-        if hold >= 0 and len(fixed):
-            a = self._pair_arrive[fixed, self._pair_state[fixed].astype(np.int64)]
-            held[a[self._first[self._robot_of[a]] < a - hold]] = True
-        return held
+        return held_at_start(
+            int(self._look[2]), self._pair_state, self._pair_arrive, self._first, self._robot_of
+        )
 
     # ---- per-action API -------------------------------------------------------------------
 
