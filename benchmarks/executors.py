@@ -21,9 +21,10 @@ so a long grid can be stopped and resumed (the table is printed from the file's 
 baseline): any registered name, or a variant of :data:`VARIANTS` such as ``stpg-isolated``
 (``stpg`` on ``btpg``'s structure, pairs one fixed visit apart: its default before). Each
 column is the change of mean AET against ``adg``; with ``btpg`` among them, the last
-column is the last executor against ``btpg``. ``--delay-share`` adds, per column, the
-gain as a share of ``adg``'s delay-induced time (its mean AET minus its AET without
-uncertainty, one more run per plan), which is how the switchable-TPG papers report it.
+column is the last executor against ``btpg``. ``--delay-share`` adds, per column, the share
+of ``adg``'s delay-induced time it avoids (an executor's delay-induced time is its mean
+AET minus its AET without uncertainty, one more run per plan and executor), which is how
+the switchable-TPG papers report their gains.
 
 Usage::
 
@@ -136,13 +137,20 @@ def aet_row(plan: Plan, inst: object, unc: object, key: tuple, args: argparse.Na
 
 
 def delay_share(plan: Plan, inst: object, short: str, robots: int, mean: dict, args) -> list:
-    """Each column's AET gain over adg as a share (%) of adg's delay-induced time."""
+    """Share (%) of adg's delay-induced time each column avoids.
+
+    The delay-induced time of an executor is its mean AET minus its AET without
+    uncertainty (one more run per plan and executor); a column's share is how much
+    smaller its delay-induced time is than adg's, as a percentage of adg's.
+    """
     done = load_runs(args.out)
-    calm = run_once(
-        plan, inst, None, run_key(short, robots, "none", 0, "adg"), 0, "adg", done, args
-    )
-    induced = mean["adg"] - calm["aet"]
-    return [100.0 * (mean["adg"] - mean[e]) / induced for e in args.executors[1:]]
+    calm = {
+        e: run_once(plan, inst, None, run_key(short, robots, "none", 0, e), 0, e, done, args)["aet"]
+        for e in args.executors
+    }
+    induced = {e: mean[e] - calm[e] for e in args.executors}
+    base = induced["adg"]
+    return [100.0 * (base - induced[e]) / base for e in args.executors[1:]]
 
 
 def aet_table(args: argparse.Namespace) -> None:
@@ -152,7 +160,7 @@ def aet_table(args: argparse.Namespace) -> None:
     if "btpg" in args.executors and args.executors[-1] != "btpg":
         head.append(f"{args.executors[-1]} vs btpg")
     if args.delay_share:
-        head += [f"{c} share of delay" for c in cols]
+        head += [f"{c}: delay time avoided" for c in cols]
     print("| " + " | ".join((*head, "contacts")) + " |")
     print("| --- " * (len(head) + 1) + "|")
     for robots in args.robots:
@@ -231,7 +239,7 @@ def main() -> None:
     )  # fmt: skip
     ap.add_argument(
         "--delay-share", action="store_true",
-        help="add each column's gain as a share of adg's delay-induced time",
+        help="add the share of adg's delay-induced time each column avoids",
     )  # fmt: skip
     ap.add_argument("--skip-aet", action="store_true", help="only the step cost")
     ap.add_argument("--skip-steps", action="store_true", help="only the AET table")
