@@ -89,13 +89,8 @@ class ADGTracker:
     ) -> ADGTracker:
         """A tracker over raw dependencies instead of an ADG (custom graphs, tests).
 
-        Args:
-            offsets: int ``[N + 1]``: the actions of robot ``i`` are ``offsets[i]:offsets[i+1]``.
-            edge_src: int ``[E]``: the action (global index) that must complete first.
-            edge_dst: int ``[E]``: the action that waits for it.
-
-        Raises:
-            ExecutionError: offsets decrease, or an edge names an action that does not exist.
+        The arguments (per-robot action offsets, each dependency's source and target
+        action) and errors are :func:`~mapf_gym.adg.tracker_graph.graph_from_edges`'s.
         """
         return cls(graph_from_edges(offsets, edge_src, edge_dst))
 

@@ -86,6 +86,18 @@ def dependency_graph(adg, orders, edge_on):
     return g
 
 
+def run_to_end(adg, tr) -> None:
+    """Deliver every robot's released next action, round after round, until all are done.
+
+    Raises:
+        AssertionError: nobody is released while actions are left (a deadlock).
+    """
+    while not tr.done:
+        ready = np.flatnonzero(tr.frontier > tr.next_action)
+        assert len(ready), "deadlock"
+        tr.deliver(adg.offsets[ready] + tr.next_action[ready])
+
+
 @pytest.fixture(scope="session")
 def brute():
     """The brute-force helpers."""
@@ -98,4 +110,5 @@ def brute():
     b.check = check_against_dense
     b.load_smart = load_smart
     b.graph = dependency_graph
+    b.run_to_end = run_to_end
     return b

@@ -39,7 +39,7 @@ def test_crossing_pair_is_bidirectional_and_first_ready_takes_it():
     assert tr.released_end[0] <= a0  # at its doorstep too, still waiting
 
 
-def test_the_second_robot_goes_first_only_while_the_first_is_beyond_the_margin():
+def test_the_second_robot_goes_first_only_while_the_first_is_beyond_the_margin(brute):
     adg = _crossing()
     orders = adg.passing_orders()
     p = int(np.flatnonzero(orders.bidirectional)[0])
@@ -53,10 +53,7 @@ def test_the_second_robot_goes_first_only_while_the_first_is_beyond_the_margin()
     assert tr.released_end[1] <= a1  # robot 0 is too near: robot 1 waits for it
     tr.deliver(np.arange(adg.offsets[0], a0))
     assert tr.pair_state[p] == PairState.FORWARD and tr.released_end[0] > a0
-    while not tr.done:  # and nobody deadlocks
-        ready = np.flatnonzero(tr.frontier > tr.next_action)
-        assert len(ready), "deadlock"
-        tr.deliver(adg.offsets[ready] + tr.next_action[ready])
+    brute.run_to_end(adg, tr)  # and nobody deadlocks
 
 
 def test_both_ready_in_one_batch_only_one_is_released_into_the_location():
@@ -70,21 +67,6 @@ def test_both_ready_in_one_batch_only_one_is_released_into_the_location():
     released = [tr.released_end[0] > a0, tr.released_end[1] > a1]
     assert sum(released) == 1
     assert tr.pair_state[p] == (PairState.FORWARD if released[0] else PairState.REVERSED)
-
-
-def test_marked_pairs_are_acyclic_in_every_sampled_orientation(brute, shared):
-    plan, inst = brute.load_smart(shared, "empty-32-32-random-1-50.paths.txt")
-    adg = build_adg(plan, inst)
-    orders = adg.passing_orders()
-    marked = np.flatnonzero(orders.bidirectional)
-    assert len(marked) > 0
-    rng = np.random.default_rng(0)
-    for _ in range(20):
-        on = orders.edge_on.copy()
-        rev = marked[rng.random(len(marked)) < 0.5]
-        on[orders.pair_edge[rev, 0]] = False
-        on[orders.pair_edge[rev, 1]] = True
-        assert nx.is_directed_acyclic_graph(brute.graph(adg, orders, on))
 
 
 @pytest.fixture(scope="module")
@@ -116,11 +98,7 @@ def test_legal_switches_keep_the_graph_acyclic_and_each_robots_order(small, brut
         nxt = adg.offsets[:-1] + tr.next_action
         ready = np.flatnonzero(tr.frontier > tr.next_action)
         tr.deliver(nxt[ready[:batch]])
-    while not tr.done:  # never a deadlock
-        nxt = adg.offsets[:-1] + tr.next_action
-        ready = tr.frontier > tr.next_action
-        assert ready.any(), "deadlock"
-        tr.deliver(nxt[ready])
+    brute.run_to_end(adg, tr)  # never a deadlock
     delivered = tr.delivered  # every robot's own order: a prefix was released at each step
     assert delivered.all() and (tr.next_action == np.diff(adg.offsets)).all()
 

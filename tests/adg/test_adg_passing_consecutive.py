@@ -74,7 +74,7 @@ def _three_through_one_cell():
     return build_adg(Plan.from_cell_paths(paths), inst)
 
 
-def test_every_consecutive_visit_pair_is_switchable_but_never_two_sharing_a_visit():
+def test_every_consecutive_visit_pair_is_switchable_but_never_two_sharing_a_visit(brute):
     adg = _three_through_one_cell()
     centre = 2 * 5 + 2  # (2, 2)
     iso, fine = adg.passing_orders(), adg.passing_orders("consecutive")
@@ -93,18 +93,15 @@ def test_every_consecutive_visit_pair_is_switchable_but_never_two_sharing_a_visi
     assert not tr.can_flip(ab)  # then robot 1 before robot 0 would close a cycle
     assert tr.flip_group(behind) and tr.flip(ab)  # the other way round
     assert not tr.flip_group(tr.group_of(1, 2))  # robot 2 before 1 before 0 before 2
-    while not tr.done:  # robot 1 passes first, then 0, then 2
-        nxt = adg.offsets[:-1] + tr.next_action
-        ready = np.flatnonzero(tr.frontier > tr.next_action)
-        assert len(ready), "deadlock"
-        tr.deliver(nxt[ready])
+    brute.run_to_end(adg, tr)  # robot 1 passes first, then 0, then 2: no deadlock
     with pytest.raises(ConfigError, match="structure must be one of isolated, consecutive"):
         adg.passing_orders("nope")
 
 
 @pytest.mark.parametrize("structure", ["isolated", "consecutive"])
 def test_marked_pairs_are_disjoint_acyclic_and_keep_every_visit_ordered(brute, shared, structure):
-    plan, inst = brute.load_smart(shared, "empty-32-32-random-1-20.paths.txt")
+    """Any orientation of the bidirectional pairs (sampled) is acyclic and orders every visit."""
+    plan, inst = brute.load_smart(shared, "empty-32-32-random-1-50.paths.txt")
     adg = build_adg(plan, inst)
     orders = adg.passing_orders(structure)
     marked = np.flatnonzero(orders.bidirectional)
@@ -113,7 +110,7 @@ def test_marked_pairs_are_disjoint_acyclic_and_keep_every_visit_ordered(brute, s
     assert len(np.unique(arrivals)) == len(arrivals)  # open pairs never share a visit
     assert (orders.gate[arrivals] == np.repeat(marked, 2)).all()  # and gate their arrivals
     rng = np.random.default_rng(0)
-    for _ in range(5):
+    for _ in range(10):
         on = orders.edge_on.copy()
         rev = marked[rng.random(len(marked)) < 0.5]
         on[orders.pair_edge[rev, 0]] = False
@@ -160,11 +157,7 @@ def test_legal_switches_keep_every_visit_ordered_and_equal_a_rebuild(fine, brute
         nxt = adg.offsets[:-1] + tr.next_action
         ready = np.flatnonzero(tr.frontier > tr.next_action)
         tr.deliver(nxt[ready[:batch]])
-    while not tr.done:  # never a deadlock
-        nxt = adg.offsets[:-1] + tr.next_action
-        ready = tr.frontier > tr.next_action
-        assert ready.any(), "deadlock"
-        tr.deliver(nxt[ready])
+    brute.run_to_end(adg, tr)  # never a deadlock
     assert (tr.next_action == np.diff(adg.offsets)).all()  # every robot's own order
     assert not (tr.pair_state == PairState.OPEN).any()  # every pass claimed: the orders run
     graph = brute.graph(adg, orders, tr.edge_flags())
