@@ -10,7 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from mapf_gym.adg import PairState, build_adg
+from mapf_gym.adg import build_adg
 from mapf_gym.errors import ConfigError
 from mapf_gym.maps import GridMap, Instance
 from mapf_gym.plan import Plan
@@ -138,27 +138,30 @@ def test_legal_switches_keep_every_visit_ordered_and_equal_a_rebuild(fine, brute
     """Legal switches (with deliveries) stay acyclic, ordered, deadlock free, as a rebuild says.
 
     Half of the time a pair is drawn among the switchable ones sharing a visit with another
-    pair, where a wrong check would let two robots into one location. The orders the run ended with
-    (every open pass claimed) are checked against a rebuild: acyclic, every visit ordered.
+    pair, where a wrong check would let two robots into one location; a third of the time
+    its whole group (every unsettled pair of its two robots) flips at once. The orders the
+    run ended with are checked against a rebuild: acyclic, every visit ordered.
     """
     adg, orders = fine
-    tr = orders.tracker()
+    tr = orders.with_states(False, hold=2).tracker()  # held releases: more stay switchable
     shared = orders.gate_alt[orders.pair_arrive].max(axis=1) >= 0
     for pick, batch in ops:
         cands = np.flatnonzero(tr.switchable(in_window=False) & shared)
         p = int(cands[pick % len(cands)] if pick % 2 and len(cands) else pick % orders.num_pairs)
-        legal = tr.can_flip(p)
-        if not tr.settled(p) and tr.pair_state[p] != PairState.OPEN:  # as a full rebuild says
-            trial = tr.edge_flags()
-            first = int(tr.pair_state[p])
-            trial[orders.pair_edge[p, first]], trial[orders.pair_edge[p, 1 - first]] = False, True
-            assert legal == nx.is_directed_acyclic_graph(brute.graph(adg, orders, trial))
-        assert tr.flip(p) == legal
+        first = int(tr.pair_state[p])
+        robots = orders.robot[orders.pair_arrive[p]]
+        group = tr.group_of(robots[first], robots[1 - first]) if pick % 3 == 0 else [p]
+        if len(group) and all(not tr.settled(q) for q in group):  # as a full rebuild says
+            trial, side = tr.edge_flags(), tr.pair_state[group].astype(np.int64)
+            trial[orders.pair_edge[group, side]], trial[orders.pair_edge[group, 1 - side]] = 0, 1
+            legal = nx.is_directed_acyclic_graph(brute.graph(adg, orders, trial))
+            assert (tr.flip_group(group) if pick % 3 == 0 else tr.flip(p)) == legal
+        else:
+            assert not tr.can_flip(p) and not tr.flip(p)
         nxt = adg.offsets[:-1] + tr.next_action
         ready = np.flatnonzero(tr.frontier > tr.next_action)
         tr.deliver(nxt[ready[:batch]])
     brute.run_to_end(adg, tr)  # never a deadlock
     assert (tr.next_action == np.diff(adg.offsets)).all()  # every robot's own order
-    assert not (tr.pair_state == PairState.OPEN).any()  # every pass claimed: the orders run
     graph = brute.graph(adg, orders, tr.edge_flags())
     assert nx.is_directed_acyclic_graph(graph) and not unordered_visits(adg, graph)
