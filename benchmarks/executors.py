@@ -10,6 +10,8 @@ and of ``stpg`` against ``btpg``.
 Then the wall time per control step at ``--step-robots`` robots (warehouse), each
 executor against ``adg`` measured in the same run, after building its graph; also the
 process CPU time per step (less sensitive than the wall time to other jobs on the machine).
+The executors take turns, ``--steps / --chunks`` steps each, so that a change of the
+machine's load during the run disturbs all of them alike.
 
 Bounded by default (100 robots, 2 seeds, two rates): a few minutes on 2 cores. The issue's
 full grid is ``--robots 100 400 --seeds 5 --rates 0.005 0.02 0.05``. On a shared machine the
@@ -19,12 +21,12 @@ so a long grid can be stopped and resumed (the table is printed from the file's 
 
 ``--executors`` picks the columns (default ``adg btpg stpg``; ``adg`` always runs, it is the
 baseline): any registered name, or a variant of :data:`VARIANTS` such as ``stpg-isolated``
-(``stpg`` on ``btpg``'s structure, pairs one fixed visit apart: its default before). Each
-column is the change of mean AET against ``adg``; with ``btpg`` among them, the last
-column is the last executor against ``btpg``. ``--delay-share`` adds, per column, the share
-of ``adg``'s delay-induced time it avoids (an executor's delay-induced time is its mean
-AET minus its AET without uncertainty, one more run per plan and executor), which is how
-the switchable-TPG papers report their gains.
+(``stpg`` on ``btpg``'s structure, pairs one fixed visit apart, rounds at most every 2 s:
+its defaults before). Each column is the change of mean AET against ``adg``; with
+``btpg`` among them, the last column is the last executor against ``btpg``.
+``--delay-share`` adds, per column, the share of ``adg``'s delay-induced time it avoids
+(an executor's delay-induced time is its mean AET minus its AET without uncertainty, one
+more run per plan and executor), which is how the switchable-TPG papers report their gains.
 
 Usage::
 
@@ -51,7 +53,7 @@ SHARED = Path(__file__).resolve().parents[2] / "shared"
 MAPS = {"warehouse": "warehouse-10-20-10-2-1", "random": "random-64-64-10", "room": "room-64-64-16"}
 EXECUTORS = ("adg", "btpg", "stpg")
 #: Benchmark columns that are a registered executor with options: name -> (executor, options).
-VARIANTS = {"stpg-isolated": ("stpg", {"structure": "isolated"})}
+VARIANTS = {"stpg-isolated": ("stpg", {"structure": "isolated", "min_interval": 2.0})}
 
 
 def executor_of(column: str) -> tuple[str, dict]:
@@ -81,7 +83,7 @@ def conditions(args: argparse.Namespace) -> list[tuple[str, object]]:
     lat = CommunicationLatency(args.latency, args.latency / 2)
     label = f"delay {heavy:g}/s + latency {args.latency:g} s"
     out.append((label, RandomDelay(heavy, args.duration) + lat))
-    return out
+    return [(k, u) for k, u in out if args.match is None or args.match in k]
 
 
 def run_key(short: str, robots: int, label: str, seed: int, executor: str) -> str:
@@ -199,7 +201,7 @@ def step_cost(args: argparse.Namespace) -> None:
             f"{int(fine.bidirectional.sum())} bidirectional)"
         )
     unc = RandomDelay(max(args.rates), args.duration)
-    times, cpus = {}, {}  # wall and process CPU time per step, s
+    runs = {}
     for e in args.executors:
         name, options = executor_of(e)
         ex = make_executor(
@@ -209,12 +211,17 @@ def step_cost(args: argparse.Namespace) -> None:
         for _ in range(5):
             ex.step()
         ex.reset(seed=0)
-        begin, cpu = time.perf_counter(), time.process_time()
-        for _ in range(args.steps):
-            if ex.step():
-                break
-        times[e] = (time.perf_counter() - begin) / args.steps
-        cpus[e] = (time.process_time() - cpu) / args.steps
+        runs[e] = ex
+    times = dict.fromkeys(args.executors, 0.0)  # wall and process CPU time per step, s
+    cpus = dict.fromkeys(args.executors, 0.0)
+    chunk = -(-args.steps // args.chunks)
+    for _ in range(args.chunks):  # executors take turns, so a change of load hits them all
+        for e, ex in runs.items():
+            begin, cpu = time.perf_counter(), time.process_time()
+            for _ in range(chunk):
+                ex.step()
+            times[e] += (time.perf_counter() - begin) / (chunk * args.chunks)
+            cpus[e] += (time.process_time() - cpu) / (chunk * args.chunks)
     for e in args.executors:
         print(
             f"{e}: {1e3 * times[e]:.2f} ms per control step ({times[e] / times['adg']:.2f}x adg); "
@@ -234,6 +241,10 @@ def main() -> None:
     ap.add_argument("--step-robots", type=int, default=1000)
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument(
+        "--chunks", type=int, default=10,
+        help="the step-cost executors take turns over this many chunks of the steps",
+    )  # fmt: skip
+    ap.add_argument(
         "--executors", nargs="+", default=list(EXECUTORS),
         help="columns: registered executors or variants (stpg-isolated); adg runs first",
     )  # fmt: skip
@@ -241,6 +252,7 @@ def main() -> None:
         "--delay-share", action="store_true",
         help="add the share of adg's delay-induced time each column avoids",
     )  # fmt: skip
+    ap.add_argument("--match", default=None, help="only the conditions whose label has this")
     ap.add_argument("--skip-aet", action="store_true", help="only the step cost")
     ap.add_argument("--skip-steps", action="store_true", help="only the AET table")
     ap.add_argument(

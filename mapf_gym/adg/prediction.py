@@ -48,7 +48,7 @@ class WindowPrediction:
         self.last_gainers = np.zeros(0, dtype=np.int64)
         self._waited = np.zeros(a, dtype=np.int64)
         self._succ_robot = self._robot_of[self._succ].astype(np.int32)  # [E]
-        per_action = (np.zeros(a, dtype=np.int32), np.zeros(a, dtype=np.int32))
+        per_action = tuple(np.zeros(a, dtype=np.int32) for _ in range(3))
         per_robot = (np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n, dtype=np.int64))
         lists = (np.zeros(n + a, dtype=np.int64), np.zeros(len(self._succ), dtype=np.int32))
         self._predict_scratch = (*per_action, *per_robot, *lists)
@@ -101,7 +101,8 @@ class WindowPrediction:
         waited = self._waited
         total, count = _reorder_kernels().predict_finish(
             float(now), start_delay, duration, *args, self._succ_robot, on, self._gate,
-            self._gate_alt, self._pair_arrive, self._pair_state, out, waited,
+            self._gate_alt, self._pair_arrive, self.orders.pair_depart, self._pair_state, out,
+            waited,
             *self._predict_scratch,
         )  # fmt: skip
         if gains is not None:

@@ -18,16 +18,21 @@ from mapf_gym.adg.passing_kernels import reaches
 
 
 @njit(cache=True, inline="always")
-def _second_of(u, p, pair_arrive, state):  # pragma: no cover - compiled
-    """Whether ``u`` is the arrival of the robot passing second at fixed pair ``p`` (-1: no)."""
-    return p >= 0 and state[p] <= 1 and pair_arrive[p, 1 - state[p]] == u
+def _waits_on(u, b, p, pair_arrive, pair_depart, state):  # pragma: no cover - compiled
+    """Whether ``u`` is the second arrival of fixed pair ``p`` (-1: none), bound by ``b``.
+
+    ``b`` is the action whose finish set ``u``'s start: the first robot's departure.
+    """
+    if p < 0 or state[p] > 1:
+        return False
+    return pair_arrive[p, 1 - state[p]] == u and pair_depart[p, state[p]] == b
 
 
 @njit(cache=True)
 def predict_finish(
     now, start_delay, duration, delivered, robot_of, first, limit, succ_ptr, succ, succ_robot,
-    edge_on, gate, gate_alt, pair_arrive, state, finish, waited, pend, live_ptr, pos, chain,
-    live_end, stack, live,
+    edge_on, gate, gate_alt, pair_arrive, pair_depart, state, finish, waited, pend, live_ptr,
+    bound_by, pos, chain, live_end, stack, live,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Predicted finish time of the actions in a receding window (longest paths).
 
@@ -50,8 +55,11 @@ def predict_finish(
     ``[N + A]`` and ``live`` int ``[E]``, any contents. With a cycle, the finish times of
     the actions on or after it are left unspecified. ``waited`` (int ``[A]``) receives the
     second robots' arrivals (``gate`` and ``gate_alt``: the pairs whose arrival each action
-    is; ``pair_arrive``, ``state``: the pairs' arrivals and states) that start later than
-    their robot's previous action ends (or than the robot can start), for :func:`pair_gains`.
+    is; ``pair_arrive``, ``pair_depart``, ``state``: the pairs' actions and states) that
+    start later than their robot's previous action ends (or than the robot can start)
+    because of their pair's own dependency, for :func:`pair_gains` (any other binding
+    dependency would leave the pair no gain). ``bound_by`` (int ``[A]``, any contents) is
+    scratch: the dependency that set each action's start.
 
     Returns:
         (sum over robots of the predicted finish of their window's last action, s, ``now``
@@ -65,6 +73,7 @@ def predict_finish(
             if not delivered[u]:
                 pend[u] = 1
                 finish[u] = now
+                bound_by[u] = -1
                 size += 1
     top = 0
     m = 0
@@ -102,15 +111,18 @@ def predict_finish(
             finish[u] = f
             done += 1
             if gate[u] >= 0 and f - duration[u] > (t if t > -np.inf else now + start_delay[r]):
-                if _second_of(u, gate[u], pair_arrive, state) or _second_of(
-                    u, gate_alt[u], pair_arrive, state
-                ):  # the second robot's arrival
+                b = bound_by[u]
+                if _waits_on(u, b, gate[u], pair_arrive, pair_depart, state) or _waits_on(
+                    u, b, gate_alt[u], pair_arrive, pair_depart, state
+                ):  # the second robot's arrival, held by the first's departure
                     waited[num_waited] = u
                     num_waited += 1
             stop = live_ptr[u + 1] if u + 1 < end else live_end[r]
             for k in range(live_ptr[u], stop):
                 w = live[k]
-                finish[w] = max(finish[w], f)
+                if f > finish[w]:
+                    finish[w] = f
+                    bound_by[w] = u
                 pend[w] -= 1
                 if pend[w] == 1 and pos[robot_of[w]] == w:
                     stack[top] = robot_of[w]  # it was stopped there: take it up again

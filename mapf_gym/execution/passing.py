@@ -142,7 +142,9 @@ class STPGExecutor(BTPGExecutor):
         max_nodes: most predictions the search evaluates per round.
         max_flips: most single flips the greedy pass tries per round.
         min_gain: smallest local gain (s) worth trying a single flip for.
-        min_interval: fewest simulated seconds between two re-optimisations.
+        min_interval: fewest simulated seconds between two re-optimisations (4 s: the
+            consecutive structure's rounds cost more than the isolated one's, and rounds
+            every 2 s took ``stpg`` past 1.5x ``adg``'s step time at 1000 robots).
         open_bidirectional: start from the BTPG (its bidirectional pairs open, taken first
             come first served as by ``btpg``); else every pair starts in the plan's order.
         hold: release the plan's first robot of a fixed pair into the shared location only
@@ -177,7 +179,7 @@ class STPGExecutor(BTPGExecutor):
         max_nodes: int = 64,
         max_flips: int = 8,
         min_gain: float = 0.5,
-        min_interval: float = 2.0,
+        min_interval: float = 4.0,
         open_bidirectional: bool = True,
         hold: int = 3,
         structure: str = "consecutive",
