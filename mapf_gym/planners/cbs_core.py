@@ -12,7 +12,10 @@ and an admissible heuristic (Felner et al. 2018; Li et al. 2019):
   non-cardinal, then earliest);
 * **symmetry reasoning** (options ``target``, ``corridor``, ``rectangle``): such conflicts are
   split with the stronger constraint pairs of :mod:`~mapf_gym.planners.cbs_reasoning` and
-  :mod:`~mapf_gym.planners.cbs_rectangle`;
+  :mod:`~mapf_gym.planners.cbs_rectangle`. A branch may constrain every robot (a target
+  split keeps all others off the parked robot's goal); each robot whose path breaks its new
+  constraints is replanned in that child. Among conflicts of equal cardinality, target
+  conflicts are chosen first (as CBSH2-RTC does);
 * **bypass**: when a child of a non-cardinal split keeps the cost and has fewer conflicts, its
   path replaces the parent's and no children are added;
 * **heuristic**: a vertex cover of the cardinal conflict graph (CG), of the dependency graph
@@ -32,13 +35,13 @@ import heapq
 import itertools
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from mapf_gym.planners.cbs_heuristics import weighted_vertex_cover
 from mapf_gym.planners.cbs_lowlevel import LowLevel
-from mapf_gym.planners.cbs_reasoning import EDGE, VERTEX, Branches, Constraint, target_split
+from mapf_gym.planners.cbs_node import Node, conflict_order, obeys, split
+from mapf_gym.planners.cbs_reasoning import Branch, Branches, Constraint, target_split
 from mapf_gym.planners.cbs_rectangle import rectangle_split
 from mapf_gym.planners.conflict_index import ConflictIndex
 from mapf_gym.planners.conflicts import Conflict, find_conflicts
@@ -55,42 +58,6 @@ NON_CARDINAL, SEMI_CARDINAL, CARDINAL = 0, 1, 2
 
 class _OutOfTime(Exception):
     """Raised inside a node's classification/heuristic when the deadline has passed."""
-
-
-@dataclass(eq=False)
-class Node:
-    """A CBS constraint-tree node (robots are local indices)."""
-
-    paths: list[GridPath]
-    cons: list[tuple[Constraint, ...]]
-    g: int
-    f: int
-    conflicts: list[Conflict]
-    depth: int = 0
-    h: int = 0
-    h_done: bool = False
-    mdds: dict[int, MDD | None] = field(default_factory=dict)
-    types: dict[Conflict, int] = field(default_factory=dict)
-    edges: dict[tuple[int, int], int] = field(default_factory=dict)  # heuristic edge weights
-
-
-def _order(c: Conflict) -> tuple:
-    """Sort key of a node's conflicts: earliest first, then robots, kind and place."""
-    return (c.time, c.a, c.b, c.kind, c.cell, c.cell2, c.t_a)
-
-
-def split(conflict: Conflict, k: int) -> list[tuple[int, Constraint]]:
-    """The two ``(robot, constraint)`` branches that resolve ``conflict``.
-
-    Vertex and target conflicts forbid the cell to each robot over ``[t, t + k]`` with ``t``
-    the earlier of the two times (both times lie in it, so each branch removes the conflict
-    and every solution obeys one of them); edge conflicts forbid each robot its move.
-    """
-    c = conflict
-    if c.kind == "edge":
-        return [(c.a, (EDGE, c.cell, c.cell2, c.t_a)), (c.b, (EDGE, c.cell2, c.cell, c.t_b))]
-    t0 = min(c.t_a, c.t_b)
-    return [(c.a, (VERTEX, c.cell, t0, t0 + k)), (c.b, (VERTEX, c.cell, t0, t0 + k))]
 
 
 class CBSSearch:
@@ -161,29 +128,47 @@ class CBSSearch:
         """Least ``f`` in the open list (a lower bound on the optimal sum of costs)."""
         return self.open[0][0] if self.open else -1
 
-    def child(
-        self, node: Node, agent: int, new: tuple[Constraint, ...], deadline: float | None
-    ) -> tuple[Node | None, str]:
-        """Replan local robot ``agent`` with ``new`` constraints: ``(child or None, status)``."""
-        cons = node.cons[agent] + new
-        self.low.sync_soft(self.agents, node.paths, self.agents[agent])
-        path, status = self.low.plan(self.agents[agent], cons, deadline)
-        if path is None:
-            return None, status
+    def child(self, node: Node, branch: Branch, deadline: float | None) -> tuple[Node | None, str]:
+        """Apply one branch of a split: ``(child or None, status)``.
+
+        The branch's robot gets ``branch.cons``, every other robot ``branch.others`` and the
+        robots of ``branch.extra`` theirs; each robot whose current path breaks its new
+        constraints is replanned (the branch's robot always, unless its new constraints are
+        only length or "from then on" ones that it obeys).
+        """
+        added: dict[int, tuple[Constraint, ...]] = {branch.agent: branch.cons}
+        if branch.others:
+            for j in range(len(node.cons)):
+                if j != branch.agent:
+                    added[j] = branch.others
+        for j, more in branch.extra:
+            added[j] = added.get(j, ()) + more
+        cons = list(node.cons)
+        for j, more in added.items():
+            cons[j] = node.cons[j] + more
+        replan = sorted(j for j, more in added.items() if not obeys(node.paths[j], more))
         paths = list(node.paths)
-        paths[agent] = path
-        all_cons = list(node.cons)
-        all_cons[agent] = cons
-        g = node.g - node.paths[agent].arrival + path.arrival
-        conflicts = [c for c in node.conflicts if c.a != agent and c.b != agent]
-        for c in self._conflicts_of(paths, agent):  # the rest stays sorted: insert the new
-            bisect.insort(conflicts, c, key=_order)
-        kid = Node(paths, all_cons, g, max(node.f, g), conflicts, node.depth + 1)
-        kid.mdds = node.mdds.copy()
-        kid.mdds.pop(agent, None)
-        kid.types = {c: t for c, t in node.types.items() if c.a != agent and c.b != agent}
-        kid.edges = {e: w for e, w in node.edges.items() if agent not in e}
-        return kid, status
+        for j in replan:
+            self.low.sync_soft(self.agents, paths, self.agents[j])
+            path, status = self.low.plan(self.agents[j], cons[j], deadline)
+            if path is None:
+                return None, status
+            paths[j] = path
+        g = node.g + sum(paths[j].arrival - node.paths[j].arrival for j in replan)
+        gone = set(replan)
+        conflicts = [c for c in node.conflicts if c.a not in gone and c.b not in gone]
+        done: set[int] = set()
+        for j in replan:  # the rest stays sorted: insert the new ones, each pair once
+            for c in self._conflicts_of(paths, j):
+                if (c.b if c.a == j else c.a) not in done:
+                    bisect.insort(conflicts, c, key=conflict_order)
+            done.add(j)
+        kid = Node(paths, cons, g, max(node.f, g), conflicts, node.depth + 1)
+        kid.changed = tuple(replan)
+        kid.mdds = {j: m for j, m in node.mdds.items() if j not in gone}
+        kid.types = {c: t for c, t in node.types.items() if c.a not in gone and c.b not in gone}
+        kid.edges = {e: w for e, w in node.edges.items() if e[0] not in gone and e[1] not in gone}
+        return kid, FOUND
 
     def _conflicts_of(self, paths: list[GridPath], agent: int) -> list[Conflict]:
         """Every conflict of robot ``agent``'s path with the others (one compiled scan)."""
@@ -222,10 +207,17 @@ class CBSSearch:
         return t
 
     def choose(self, node: Node) -> Conflict:
-        """The conflict to split on: highest cardinality, then earliest."""
+        """The conflict to split on: highest cardinality, then target conflicts, then earliest.
+
+        Among conflicts of equal cardinality a target conflict goes first, as in CBSH2-RTC:
+        its split settles the parked robot's goal for every robot at once.
+        """
         if not self.prioritize:
             return node.conflicts[0]
-        return max(node.conflicts, key=lambda c: (self.classify(node, c), -c.time))
+        return max(
+            node.conflicts,
+            key=lambda c: (self.classify(node, c), c.kind == "target", -c.time),
+        )
 
     def compute_h(self, node: Node) -> int:
         """The node's admissible heuristic (timesteps of extra sum of costs).
@@ -248,15 +240,15 @@ class CBSSearch:
     def _edge_weight(self, node: Node, a: int, b: int, best: int) -> int:
         """Heuristic weight of the pair ``a < b`` whose most cardinal conflict is ``best``.
 
-        WDG solves the pair when it is cardinal or dependent (``k = 0``: the joint MDD says
+        WDG solves the pair when it is cardinal or dependent (``k <= 1``: the joint MDD says
         whether an independent pair exists, so the others weigh 0), and every conflicting
-        pair for ``k > 0``, where no joint-MDD test exists.
+        pair for ``k > 1``, where no joint-MDD test exists.
         """
         w = 1 if best == CARDINAL else 0
-        if self.heuristic in ("dg", "wdg") and self.low.k == 0 and not w:
+        if self.heuristic in ("dg", "wdg") and self.low.k <= 1 and not w:
             w = int(self._dependent(node, a, b))
         wdg = self.heuristic == "wdg" and self.pair_weight is not None
-        if wdg and (w or self.low.k > 0):
+        if wdg and (w or self.low.k > 1):
             if self.deadline is not None and time.perf_counter() >= self.deadline:
                 raise _OutOfTime
             w = max(w, self.pair_weight(node, a, b))
@@ -269,7 +261,7 @@ class CBSSearch:
         # an MDD is fixed by its robot, constraints and cost
         key = (a, b, node.cons[a], node.cons[b], ma.cost, mb.cost)
         if key not in self._dep:
-            self._dep[key] = dependent(ma, mb, self.low.succ, self.low.cell_of)
+            self._dep[key] = dependent(ma, mb, self.low.succ, self.low.cell_of, self.low.k)
         return self._dep[key]
 
     # ------------------------------------------------------------------ loop
@@ -326,9 +318,13 @@ class CBSSearch:
                 return found
         if self.corridor and c.kind != "target":
             cells = (node.paths[c.a].cells, node.paths[c.b].cells)
-            starts = (self.low.solver.start_state(self.agents[c.a]),
-                      self.low.solver.start_state(self.agents[c.b]))  # fmt: skip
+            solver = self.low.solver
+            ids = (self.agents[c.a], self.agents[c.b])
+            starts = (solver.start_state(ids[0]), solver.start_state(ids[1]))
             found = self.low.corridors.split(c, cells, starts)
+            if found is None:
+                goals = (solver.goal_cell(ids[0]), solver.goal_cell(ids[1]))
+                found = self.low.corridors.target_split(c, cells, starts, goals)
             if found is not None:
                 self.symmetry["corridor"] += 1
                 return found
@@ -340,8 +336,8 @@ class CBSSearch:
         conflict = self.choose(node)
         kind = node.types.get(conflict, NON_CARDINAL)
         kids = []
-        for agent, new in self.branches(node, conflict):
-            kid, status = self.child(node, agent, new, deadline)
+        for branch in self.branches(node, conflict):
+            kid, status = self.child(node, Branch(*branch), deadline)
             if kid is None:
                 if status != INFEASIBLE:
                     return status
@@ -352,24 +348,22 @@ class CBSSearch:
                 and kid.g == node.g
                 and len(kid.conflicts) < len(node.conflicts)
             ):
-                self._adopt(node, kid, agent)
+                self._adopt(node, kid)
                 return FOUND
             kids.append(kid)
         for kid in kids:
             self.push(kid)
         return FOUND
 
-    def _adopt(self, node: Node, kid: Node, agent: int) -> None:
-        """Bypass: take the child's path (optimal under the node's constraints too)."""
+    def _adopt(self, node: Node, kid: Node) -> None:
+        """Bypass: take the child's paths (each as costly, so optimal under the node's too)."""
         self.bypasses += 1
         node.paths = kid.paths
         node.conflicts = kid.conflicts
         node.types = kid.types
         node.edges = kid.edges
-        mdd = node.mdds.get(agent)
-        node.mdds = dict(kid.mdds)
-        if mdd is not None:
-            node.mdds[agent] = mdd
+        kept = {j: node.mdds[j] for j in kid.changed if node.mdds.get(j) is not None}
+        node.mdds = {**kid.mdds, **kept}
         node.h_done = False
         node.f = max(node.f, node.g)
         self.push(node)
