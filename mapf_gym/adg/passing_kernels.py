@@ -9,8 +9,8 @@
   planned time, so beyond the latest source of a reversed one nothing can lead back.
 * :func:`mark_bidirectional`: the BTPG marking of Su, Veerapaneni and Li (AAAI 2024).
 
-The re-optimisation's kernels (predictions, pair gains, group cycle checks) are in
-:mod:`mapf_gym.adg.reorder_kernels`.
+The re-optimisation's kernels are in :mod:`mapf_gym.adg.reorder_kernels` (predictions,
+pair gains) and :mod:`mapf_gym.adg.group_kernels` (group cycle checks).
 """
 
 from __future__ import annotations

@@ -27,11 +27,11 @@ def _kernels():
     return passing_kernels
 
 
-def _reorder_kernels():
-    """The re-optimisation's compiled kernels, imported on first use."""
-    from mapf_gym.adg import reorder_kernels
+def _group_kernels():
+    """The compiled group cycle checks, imported on first use."""
+    from mapf_gym.adg import group_kernels
 
-    return reorder_kernels
+    return group_kernels
 
 
 class PassingGraph(Protocol):
@@ -194,7 +194,7 @@ class PassingTracker(WindowPrediction, ADGTracker):
         o = self.orders
         pairs = np.ascontiguousarray(pairs, dtype=np.int64)
         bound = max(float(max_back), self._max_back)
-        found = _reorder_kernels().group_reaches(
+        found = _group_kernels().group_reaches(
             pairs, self._pair_state, edge_on, bound, int(budget), o.pair_arrive, o.pair_depart,
             o.pair_edge, o.planned_time, self._robot_of, self._ends, self._out_ptr, self._succ,
             self._label, self._scanned, self._stack,
@@ -290,7 +290,7 @@ class PassingTracker(WindowPrediction, ADGTracker):
         o = self.orders
         keys, order = self._pairs_by_robots()
         robots = (np.ascontiguousarray(firsts, np.int64), np.ascontiguousarray(seconds, np.int64))
-        ptr, ids = _reorder_kernels().flippable_groups(
+        ptr, ids = _group_kernels().flippable_groups(
             *robots, int(limit), keys, order, self._n, self._pair_state, o.pair_arrive, self._front,
             self._delivered, self._max_back, int(budget), o.pair_depart, o.pair_edge,
             o.planned_time, self._robot_of, self._ends, self._out_ptr, self._succ, self._edge_on,

@@ -14,8 +14,10 @@ bookkeeping differs (a :class:`~mapf_gym.adg.switching.PassingTracker`).
   can never be released into the same location in one step: a claim switches the other
   direction off before anything else is delivered.
 * :class:`STPGExecutor` (switchable TPG, after Berndt et al. 2023 and the switchable-edge
-  searches of Feng et al. 2024 and Jiang, Lin and Li 2025): it starts from the BTPG (the
-  bidirectional pairs open, taken first come first served) and holds back the release of
+  searches of Feng et al. 2024 and Jiang, Lin and Li 2025): on a finer structure, every
+  consecutive visit pair of a location switchable (``structure="consecutive"``), it
+  starts from the BTPG (``btpg``'s bidirectional pairs open, taken first come first
+  served) and holds back the release of
   each fixed pair's first robot until that robot is ``hold`` actions away, so the order
   stays switchable until then. When a robot is observed stopped with work released (a
   delay), or every ``period`` seconds (at most every ``min_interval``), it re-optimises
