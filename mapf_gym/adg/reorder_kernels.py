@@ -4,9 +4,8 @@
   (longest paths); :func:`raise_finish` updates them incrementally when dependencies are
   added.
 * :func:`pair_gains`: the local gain of reversing each pair inside the window.
-* :func:`group_reaches`: the cycle check of flipping a group of pairs together (one
-  :func:`~mapf_gym.adg.passing_kernels.reaches` per pair, on the caller's flags flipped in
-  place and restored).
+
+The cycle checks of flipping groups of pairs are in :mod:`mapf_gym.adg.group_kernels`.
 """
 
 from __future__ import annotations
@@ -14,14 +13,23 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from mapf_gym.adg.passing_kernels import reaches
+
+@njit(cache=True, inline="always")
+def _waits_on(u, b, p, pair_arrive, pair_depart, state):  # pragma: no cover - compiled
+    """Whether ``u`` is the second arrival of fixed pair ``p`` (-1: none), bound by ``b``.
+
+    ``b`` is the action whose finish set ``u``'s start: the first robot's departure.
+    """
+    if p < 0 or state[p] > 1:
+        return False
+    return pair_arrive[p, 1 - state[p]] == u and pair_depart[p, state[p]] == b
 
 
 @njit(cache=True)
 def predict_finish(
     now, start_delay, duration, delivered, robot_of, first, limit, succ_ptr, succ, succ_robot,
-    edge_on, gate, gate_side, state, finish, waited, pend, live_ptr, pos, chain, live_end,
-    stack, live,
+    edge_on, gate, gate_alt, pair_arrive, pair_depart, state, finish, waited, pend, live_ptr,
+    bound_by, pos, chain, live_end, stack, live,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Predicted finish time of the actions in a receding window (longest paths).
 
@@ -43,9 +51,12 @@ def predict_finish(
     ``pos`` (int), ``chain`` (float), ``live_end`` (int) are ``[N]``, ``stack`` int
     ``[N + A]`` and ``live`` int ``[E]``, any contents. With a cycle, the finish times of
     the actions on or after it are left unspecified. ``waited`` (int ``[A]``) receives the
-    second robots' arrivals (``gate``: the pair whose arrival each action is, ``gate_side``
-    its side; ``state``: the pair states) that start later than their robot's previous
-    action ends (or than the robot can start), for :func:`pair_gains`.
+    second robots' arrivals (``gate`` and ``gate_alt``: the pairs whose arrival each action
+    is; ``pair_arrive``, ``pair_depart``, ``state``: the pairs' actions and states) that
+    start later than their robot's previous action ends (or than the robot can start)
+    because of their pair's own dependency, for :func:`pair_gains` (any other binding
+    dependency would leave the pair no gain). ``bound_by`` (int ``[A]``, any contents) is
+    scratch: the dependency that set each action's start.
 
     Returns:
         (sum over robots of the predicted finish of their window's last action, s, ``now``
@@ -59,6 +70,7 @@ def predict_finish(
             if not delivered[u]:
                 pend[u] = 1
                 finish[u] = now
+                bound_by[u] = -1
                 size += 1
     top = 0
     m = 0
@@ -96,13 +108,18 @@ def predict_finish(
             finish[u] = f
             done += 1
             if gate[u] >= 0 and f - duration[u] > (t if t > -np.inf else now + start_delay[r]):
-                if gate_side[u] == 1 - state[gate[u]]:  # the second robot's arrival
+                b = bound_by[u]
+                if _waits_on(u, b, gate[u], pair_arrive, pair_depart, state) or _waits_on(
+                    u, b, gate_alt[u], pair_arrive, pair_depart, state
+                ):  # the second robot's arrival, held by the first's departure
                     waited[num_waited] = u
                     num_waited += 1
             stop = live_ptr[u + 1] if u + 1 < end else live_end[r]
             for k in range(live_ptr[u], stop):
                 w = live[k]
-                finish[w] = max(finish[w], f)
+                if f > finish[w]:
+                    finish[w] = f
+                    bound_by[w] = u
                 pend[w] -= 1
                 if pend[w] == 1 and pos[robot_of[w]] == w:
                     stack[top] = robot_of[w]  # it was stopped there: take it up again
@@ -123,7 +140,8 @@ def predict_finish(
 @njit(cache=True)
 def pair_gains(
     now, start_delay, duration, finish, state, pair_arrive, pair_depart, pair_edge, edge_on,
-    edge_src, in_ptr, in_pos, delivered, front, robot_of, first, limit, gate, gains, waited,
+    edge_src, in_ptr, in_pos, delivered, front, robot_of, first, limit, gate, gate_alt, gains,
+    waited,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Predicted gain (s) of reversing each fixed, unsettled pair; ``-inf`` for the others.
 
@@ -133,7 +151,8 @@ def pair_gains(
     first robot would wait ``max(0, R_s + visit_s - S_f)``. The gain is the difference, a
     local estimate that the caller checks against the whole prediction. Only pairs whose
     four actions lie inside the prediction window ``first[r]:limit[r]`` of their robot
-    count (``gate``: the pair whose arrival each action is, or -1); as in the prediction,
+    count (``gate``, ``gate_alt``: the pairs whose arrival each action is, or -1; the
+    better of two counts when an arrival is the second of both); as in the prediction,
     dependencies from beyond the window are ignored. The second arrivals examined are
     ``waited`` (int ``[k]``: the pair arrivals :func:`predict_finish` saw wait), or every
     action of the window, robot by robot, when ``waited`` holds -1 alone.
@@ -151,10 +170,18 @@ def pair_gains(
         for i in range(lo, hi):
             a_s = i if scan else waited[i]
             g = _gain_at(
-                a_s, robot_of[a_s], now, start_delay, duration, finish, state, pair_arrive,
+                a_s, gate[a_s], now, start_delay, duration, finish, state, pair_arrive,
                 pair_depart, pair_edge, edge_on, edge_src, in_ptr, in_pos, delivered, front,
-                robot_of, first, limit, gate,
+                robot_of, first, limit,
             )  # fmt: skip
+            if gate_alt[a_s] >= 0:
+                h = _gain_at(
+                    a_s, gate_alt[a_s], now, start_delay, duration, finish, state,
+                    pair_arrive, pair_depart, pair_edge, edge_on, edge_src, in_ptr, in_pos,
+                    delivered, front, robot_of, first, limit,
+                )  # fmt: skip
+                if h[1] >= 0 and (g[1] < 0 or h[0] > g[0]):
+                    g = h
             if g[1] < 0:
                 continue
             gains[g[1]] = g[0]
@@ -167,11 +194,18 @@ def pair_gains(
 
 @njit(cache=True, inline="always")
 def _gain_at(
-    a_s, r, now, start_delay, duration, finish, state, pair_arrive, pair_depart, pair_edge,
-    edge_on, edge_src, in_ptr, in_pos, delivered, front, robot_of, first, limit, gate,
+    a_s, p, now, start_delay, duration, finish, state, pair_arrive, pair_depart, pair_edge,
+    edge_on, edge_src, in_ptr, in_pos, delivered, front, robot_of, first, limit,
 ):  # fmt: skip  # pragma: no cover - compiled
-    """(gain, pair) of :func:`pair_gains` with ``a_s`` as the second arrival, else (0, -1)."""
+    """(gain, pair) of :func:`pair_gains` with ``a_s`` the second arrival of ``p``, else (0, -1)."""
     none = (0.0, -1)
+    if p < 0 or state[p] > 1:
+        return none  # not a pair's arrival, or its pair is open
+    f = state[p]
+    s = 1 - f
+    if pair_arrive[p, s] != a_s:
+        return none  # the first robot's arrival
+    r = robot_of[a_s]
     if delivered[a_s]:
         return none
     ready = now + start_delay[r]  # without the pair: after the robot's previous action
@@ -180,13 +214,6 @@ def _gain_at(
     start_s = finish[a_s] - duration[a_s]
     if start_s <= ready:
         return none  # no wait: the other dependencies only make it ready later
-    p = gate[a_s]
-    if p < 0 or state[p] > 1:
-        return none  # not a pair's arrival, or its pair is open
-    f = state[p]
-    s = 1 - f
-    if pair_arrive[p, s] != a_s:
-        return none  # the first robot's arrival
     a_f, d_s = pair_arrive[p, f], pair_depart[p, s]
     if a_f < front[robot_of[a_f]] or delivered[a_f]:
         return none  # settled: the first robot is released into the location
@@ -205,55 +232,6 @@ def _gain_at(
     start_f = finish[a_f] - duration[a_f]
     visit = finish[d_s] - start_s
     return wait - max(0.0, ready + visit - start_f), p
-
-
-@njit(cache=True)
-def group_reaches(
-    pairs, pair_state, edge_on, max_back, budget, pair_arrive, pair_depart, pair_edge,
-    planned_time, robot_of, ends, succ_ptr, succ, label, scanned_from, stack,
-):  # fmt: skip  # pragma: no cover - compiled
-    """Whether flipping the fixed ``pairs`` together under ``edge_on`` closes a cycle.
-
-    The pairs' directions are flipped in ``edge_on`` (restored before returning); then,
-    for each pair, whether its first robot's arrival reaches its second robot's departure
-    (:func:`~mapf_gym.adg.passing_kernels.reaches`, bound by that departure's planned time,
-    ``max_back`` and the latest planned departure of the pairs flipped back against the
-    plan). ``budget`` is per pair; a pair not fixed counts as a cycle. The other arguments
-    are the tracker's graph arrays and the scratch of ``reaches``.
-    """
-    k = len(pairs)
-    for i in range(k):
-        if pair_state[pairs[i]] > 1:
-            return True
-    saved = np.empty((k, 2), dtype=np.bool_)
-    for i in range(k):
-        p = pairs[i]
-        f = pair_state[p]
-        saved[i, 0], saved[i, 1] = edge_on[pair_edge[p, f]], edge_on[pair_edge[p, 1 - f]]
-        if f == 0:  # the flip adds a dependency going back in planned time
-            max_back = max(max_back, planned_time[pair_depart[p, 1]])
-    for i in range(k):
-        edge_on[pair_edge[pairs[i], pair_state[pairs[i]]]] = False
-    for i in range(k):
-        edge_on[pair_edge[pairs[i], 1 - pair_state[pairs[i]]]] = True
-    found = False
-    for i in range(k):
-        p = pairs[i]
-        f = pair_state[p]
-        a_first, d_second = pair_arrive[p, f], pair_depart[p, 1 - f]
-        bound = max(planned_time[d_second], max_back)
-        if reaches(
-            a_first, d_second, pair_edge[p, f], bound, budget, robot_of, ends, planned_time,
-            succ_ptr, succ, edge_on, label, scanned_from, stack,
-        ):  # fmt: skip
-            found = True
-            break
-    for i in range(k - 1, -1, -1):  # restore, last change first
-        p = pairs[i]
-        f = pair_state[p]
-        edge_on[pair_edge[p, 1 - f]] = saved[i, 1]
-        edge_on[pair_edge[p, f]] = saved[i, 0]
-    return found
 
 
 @njit(cache=True)
@@ -325,59 +303,3 @@ def raise_finish(
                 act[top], val[top] = x, v + duration[x]
                 top += 1
     return delta, count
-
-
-@njit(cache=True)
-def flippable_groups(
-    firsts, seconds, limit, keys, order, num_robots, pair_state, pair_arrive, front, delivered,
-    max_back, budget, pair_depart, pair_edge, planned_time, robot_of, ends, succ_ptr, succ,
-    edge_on, label, scanned_from, stack,
-):  # fmt: skip  # pragma: no cover - compiled
-    """The groups of robot ``firsts[i]`` passing before ``seconds[i]`` that flip acyclically.
-
-    A group is every fixed, unsettled pair between the two robots in that order, by
-    ascending id (``keys`` / ``order``: the pair ids sorted by their two robots' key
-    ``min * num_robots + max``). They are taken in the order given and each is checked with
-    :func:`group_reaches` (on ``edge_on``, restored); at most ``limit`` of those that pass
-    are returned. The other arguments are the tracker's arrays and the scratch of
-    :func:`~mapf_gym.adg.passing_kernels.reaches`.
-
-    Returns:
-        ``(ptr, ids)``: group ``g`` is ``ids[ptr[g]:ptr[g + 1]]``.
-    """
-    los = np.empty(len(firsts), dtype=np.int64)
-    his = np.empty(len(firsts), dtype=np.int64)
-    size = 0
-    for i in range(len(firsts)):
-        a, b = firsts[i], seconds[i]
-        k = min(a, b) * num_robots + max(a, b)
-        los[i] = np.searchsorted(keys, k, side="left")
-        his[i] = np.searchsorted(keys, k, side="right")
-        size += his[i] - los[i]
-    ids = np.empty(size, dtype=np.int64)
-    ptr = np.zeros(len(firsts) + 1, dtype=np.int64)
-    m = g = 0
-    for i in range(len(firsts)):
-        if g == limit:
-            break
-        start = m
-        for j in range(los[i], his[i]):
-            p = order[j]
-            s = pair_state[p]
-            if s > 1:
-                continue  # open
-            a_first = pair_arrive[p, s]
-            if a_first < front[robot_of[a_first]] or delivered[a_first]:
-                continue  # settled
-            if robot_of[a_first] == firsts[i]:
-                ids[m] = p
-                m += 1
-        if group_reaches(
-            ids[start:m], pair_state, edge_on, max_back, budget, pair_arrive, pair_depart,
-            pair_edge, planned_time, robot_of, ends, succ_ptr, succ, label, scanned_from, stack,
-        ):  # fmt: skip
-            m = start  # refused: it closes a cycle
-            continue
-        g += 1
-        ptr[g] = m
-    return ptr[: g + 1], ids[:m]

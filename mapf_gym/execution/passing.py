@@ -14,8 +14,10 @@ bookkeeping differs (a :class:`~mapf_gym.adg.switching.PassingTracker`).
   can never be released into the same location in one step: a claim switches the other
   direction off before anything else is delivered.
 * :class:`STPGExecutor` (switchable TPG, after Berndt et al. 2023 and the switchable-edge
-  searches of Feng et al. 2024 and Jiang, Lin and Li 2025): it starts from the BTPG (the
-  bidirectional pairs open, taken first come first served) and holds back the release of
+  searches of Feng et al. 2024 and Jiang, Lin and Li 2025): on a finer structure, every
+  consecutive visit pair of a location switchable (``structure="consecutive"``), it
+  starts from the BTPG (``btpg``'s bidirectional pairs open, taken first come first
+  served) and holds back the release of
   each fixed pair's first robot until that robot is ``hold`` actions away, so the order
   stays switchable until then. When a robot is observed stopped with work released (a
   delay), or every ``period`` seconds (at most every ``min_interval``), it re-optimises
@@ -50,8 +52,8 @@ if TYPE_CHECKING:  # pragma: no cover
 SEARCHES = ("search", "greedy")
 
 
-def passing_orders_of(adg: ActionGraph) -> PassingOrders:
-    """The graph's switchable passing orders.
+def passing_orders_of(adg: ActionGraph, structure: str = "isolated") -> PassingOrders:
+    """The graph's switchable passing orders (``structure``: see :mod:`mapf_gym.adg.passing`).
 
     Raises:
         ConfigError: if the graph has none (it is not a :class:`mapf_gym.adg.ADG`).
@@ -61,7 +63,7 @@ def passing_orders_of(adg: ActionGraph) -> PassingOrders:
         raise ConfigError(
             f"this executor needs an ADG with passing orders, got {type(adg).__name__}"
         )
-    return build()
+    return build() if structure == "isolated" else build(structure)
 
 
 def _non_negative(name: str, value: float) -> float:
@@ -142,7 +144,9 @@ class STPGExecutor(BTPGExecutor):
         max_nodes: most predictions the search evaluates per round.
         max_flips: most single flips the greedy pass tries per round.
         min_gain: smallest local gain (s) worth trying a single flip for.
-        min_interval: fewest simulated seconds between two re-optimisations.
+        min_interval: fewest simulated seconds between two re-optimisations (4 s: the
+            consecutive structure's rounds cost more than the isolated one's, and rounds
+            every 2 s took ``stpg`` past 1.5x ``adg``'s step time at 1000 robots).
         open_bidirectional: start from the BTPG (its bidirectional pairs open, taken first
             come first served as by ``btpg``); else every pair starts in the plan's order.
         hold: release the plan's first robot of a fixed pair into the shared location only
@@ -150,6 +154,9 @@ class STPGExecutor(BTPGExecutor):
             so that the order stays switchable until then.
         lookahead, reverse_lookahead, reverse_margin: as for :class:`BTPGExecutor` (open
             pairs).
+        structure: which visit pairs are switchable: ``"consecutive"`` (every consecutive
+            visit pair, the default) or ``"isolated"`` (pairs one fixed visit apart, as
+            ``btpg``'s), see :mod:`mapf_gym.adg.passing`.
         **kwargs: the keyword options of :class:`ADGExecutor`.
 
     Attributes:
@@ -174,11 +181,18 @@ class STPGExecutor(BTPGExecutor):
         max_nodes: int = 64,
         max_flips: int = 8,
         min_gain: float = 0.5,
-        min_interval: float = 2.0,
+        min_interval: float = 4.0,
         open_bidirectional: bool = True,
         hold: int = 3,
+        structure: str = "consecutive",
         **kwargs: float | None,
     ):
+        from mapf_gym.adg.passing import STRUCTURES
+
+        if structure not in STRUCTURES:
+            names = ", ".join(STRUCTURES)
+            raise ConfigError(f"structure must be one of {names}, got {structure!r}")
+        self.structure = structure
         if period is not None and not _non_negative("period", period) > 0:
             raise ConfigError(f"period must be positive, got {period}")
         if search not in SEARCHES:
@@ -201,7 +215,7 @@ class STPGExecutor(BTPGExecutor):
         from mapf_gym.adg.reorder import Buffers
 
         self._duration = np.ascontiguousarray(nominal_durations(adg, self.robot))
-        orders = passing_orders_of(adg)
+        orders = passing_orders_of(adg, self.structure)
         tr = orders.with_states(self.open_bidirectional, self.lookahead, self.hold).tracker()
         self._buffers = Buffers.of(tr)  # the rounds' predictions, reused
         return tr
@@ -213,6 +227,7 @@ class STPGExecutor(BTPGExecutor):
         delay = np.zeros(self.num_robots)
         finish = np.empty(len(self._duration))
         tr.predict(0.0, delay, self._duration, finish=finish)
+        tr.predict(0.0, delay, self._duration, finish=finish, gains=np.empty(len(tr.pair_state)))
         tr.flip_gains(0.0, delay, self._duration, finish)
         none = np.zeros(0, dtype=np.int64)
         tr.raise_prediction(finish, finish.copy(), self._duration, none, tr.edge_flags(), 1)
