@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
+from collections.abc import Callable
 from pathlib import Path
+from types import ModuleType
 
 import pytest
 
@@ -62,5 +65,19 @@ def smart_plan(shared: Path):
         scen = mv / "scens" / f"{m['map']}-random-1.scen"
         inst = load_instance(mv / "maps" / f"{m['map']}.map", scen, int(m["agents"]))
         return read_plan(shared / "smart-plans" / name), inst
+
+    return load
+
+
+@pytest.fixture(scope="session")
+def load_script() -> Callable[[str], ModuleType]:
+    """Import a script of the repository by path (``"benchmarks/env_speed.py"``)."""
+
+    def load(relpath: str) -> ModuleType:
+        path = ROOT / relpath
+        spec = importlib.util.spec_from_file_location(path.stem, path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
 
     return load

@@ -2,28 +2,16 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pandas as pd
 import pytest
 
 from mapf_gym.experiments import AETPredictor
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _load():
-    path = ROOT / "benchmarks" / "execution_aware.py"
-    spec = importlib.util.spec_from_file_location("execution_aware", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
 
 @pytest.mark.slow  # about 20 s: kernels loaded and plans executed twice
-def test_execution_aware_runs_every_objective_and_resumes(movingai, tmp_path, capsys):
+def test_execution_aware_runs_every_objective_and_resumes(load_script, movingai, tmp_path, capsys):
     table = pd.DataFrame({"critical_path_mean": [10.0, 20.0, 30.0]})
     model = AETPredictor(["critical_path_mean"], degree=1).fit(table, [11.0, 21.0, 31.0])
     saved = str(model.save(tmp_path / "cp.json"))
@@ -32,7 +20,7 @@ def test_execution_aware_runs_every_objective_and_resumes(movingai, tmp_path, ca
             "--delay-seeds", "0", "--predictor", saved, "--cp-predictor", saved,
             "--objectives", "aet-cp", "aet-cp-lex", "aet-cp-stall", "--data", str(movingai),
             "--out", str(out)]  # fmt: skip
-    bench = _load()
+    bench = load_script("benchmarks/execution_aware.py")
     assert bench.main(argv) == 0
     rows = [json.loads(x) for x in out.read_text().splitlines()]
     names = {"soc", "aet-cp", "aet-cp-lex", "aet-cp-stall"}

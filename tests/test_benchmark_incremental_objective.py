@@ -2,25 +2,13 @@
 
 from __future__ import annotations
 
-import importlib.util
 import re
-from pathlib import Path
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
-def _load():
-    path = ROOT / "benchmarks" / "incremental_objective.py"
-    spec = importlib.util.spec_from_file_location("incremental_objective", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def test_incremental_objective_benchmark_replays_both_paths(movingai, capsys):
+def test_incremental_objective_benchmark_replays_both_paths(load_script, movingai, capsys):
     argv = ["--map", "random-64-64-10", "--agents", "12", "--record-time", "0.5",
             "--time-limit", "0.3", "--repeats", "1", "--data", str(movingai)]  # fmt: skip
-    assert _load().main(argv) == 0
+    assert load_script("benchmarks/incremental_objective.py").main(argv) == 0
     out = capsys.readouterr().out
     evals = int(re.search(r"(\d+) evaluations", out)[1])
     assert evals >= 5 and f"same values at all {evals} evaluations" in out

@@ -8,7 +8,6 @@ on ``assets/smart/wait-at-midpoint.paths.txt`` with SMART's shipped robot, recor
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 import xml.etree.ElementTree as ET
@@ -23,16 +22,12 @@ from mapf_gym.maps import GridMap, Instance
 from mapf_gym.plan.io import read_plan
 from mapf_gym.robot import RobotModel
 
-ROOT = Path(__file__).resolve().parents[1]
 ASSETS = Path(__file__).resolve().parent / "assets" / "smart"
 
 
 @pytest.fixture(scope="module")
-def vs():
-    spec = importlib.util.spec_from_file_location("vs_smart", ROOT / "benchmarks" / "vs_smart.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def vs(load_script):
+    return load_script("benchmarks/vs_smart.py")
 
 
 def _config(vs, robot, starts=((0, 0), (3, 2))):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import re
 from pathlib import Path
@@ -10,13 +9,6 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _load(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "examples" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def test_readme_python_tour_runs(capsys):
@@ -29,16 +21,18 @@ def test_readme_python_tour_runs(capsys):
 
 
 @pytest.mark.slow
-def test_anytime_example_executes_every_improvement():
-    rows = _load("anytime_soc_vs_aet").main(["--agents", "25", "--time-limit", "2"])
+def test_anytime_example_executes_every_improvement(load_script):
+    rows = load_script("examples/anytime_soc_vs_aet.py").main(
+        ["--agents", "25", "--time-limit", "2"]
+    )
     assert rows, "LNS yielded no plan"
     socs = [soc for _, soc, _ in rows]
     assert socs == sorted(socs, reverse=True) and len(set(socs)) == len(socs)
     assert all(aet > 0 for _, _, aet in rows)
 
 
-def test_external_plan_example(movingai, smart_plans):
-    row = _load("external_plan").main(
+def test_external_plan_example(load_script, movingai, smart_plans):
+    row = load_script("examples/external_plan.py").main(
         [
             str(movingai / "maps" / "empty-32-32.map"),
             str(movingai / "scens" / "empty-32-32-random-1.scen"),
@@ -51,25 +45,25 @@ def test_external_plan_example(movingai, smart_plans):
     assert row["soc"] == 506  # the published sum of costs of that plan
 
 
-def test_planner_baselines_example_covers_every_planner_and_model():
+def test_planner_baselines_example_covers_every_planner_and_model(load_script):
     from mapf_gym.planners import available, available_models
 
-    rows = _load("planner_baselines").main(["--quick"])
+    rows = load_script("examples/planner_baselines.py").main(["--quick"])
     assert len(rows) == len(available()) * len(available_models())
     done = [r for r in rows if "error" not in r]
     assert len(done) >= len(available()) * 2  # standard and rotation are everywhere
     assert all(r["status"] == "completed" and r["contacts"] == 0 for r in done)
 
 
-def test_custom_planner_example_plugs_a_planner_into_the_env():
-    rows = _load("custom_planner").main([])
+def test_custom_planner_example_plugs_a_planner_into_the_env(load_script):
+    rows = load_script("examples/custom_planner.py").main([])
     assert rows["one-at-a-time"]["status"] == rows["pp"]["status"] == "completed"
     assert rows["one-at-a-time"]["soc"] >= rows["pp"]["soc"]
 
 
 @pytest.mark.slow
-def test_train_executor_example_quick_improves_the_return(tmp_path):
-    out = _load("train_executor_sb3").main(
+def test_train_executor_example_quick_improves_the_return(load_script, tmp_path):
+    out = load_script("examples/train_executor_sb3.py").main(
         ["--quick", "--episodes", "3", "--out", str(tmp_path / "curve.png")]
     )
     curve = out["curve"]
@@ -80,9 +74,11 @@ def test_train_executor_example_quick_improves_the_return(tmp_path):
 
 
 @pytest.mark.slow
-def test_train_switcher_example_quick_compares_with_every_executor():
+def test_train_switcher_example_quick_compares_with_every_executor(load_script):
     """The quick form, shortened: PPO and adg/btpg/stpg on unseen seeds, all safe and finite."""
-    out = _load("train_switcher_sb3").main(["--quick", "--steps", "2048", "--episodes", "2"])
+    out = load_script("examples/train_switcher_sb3.py").main(
+        ["--quick", "--steps", "2048", "--episodes", "2"]
+    )
     table = out["table"]
     assert list(table) == ["PPO switcher", "adg", "btpg", "stpg"]
     for name, row in table.items():
