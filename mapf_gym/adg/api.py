@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 from mapf_gym.adg.export import to_networkx
 from mapf_gym.adg.features import adg_features
 from mapf_gym.adg.graph import ADGData
-from mapf_gym.adg.passing import PassingOrders, passing_orders
+from mapf_gym.adg.passing import PassingOrders, check_structure, isolated_marks, passing_orders
 from mapf_gym.adg.tracker import ADGTracker
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -55,5 +55,9 @@ class ADG(ADGData):
         :data:`mapf_gym.adg.passing.STRUCTURES`.
         """
         if structure not in self._passing:
-            self._passing[structure] = passing_orders(self, structure=structure)
+            check_structure(structure)
+            marks = None  # the consecutive structure opens only the isolated one's pairs
+            if structure != "isolated":
+                marks = isolated_marks(self.passing_orders("isolated"))
+            self._passing[structure] = passing_orders(self, structure=structure, candidates=marks)
         return self._passing[structure]

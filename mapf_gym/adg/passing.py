@@ -242,7 +242,14 @@ def _gates(arr: np.ndarray, marked: np.ndarray, num_actions: int) -> tuple[np.nd
     return gate, alt
 
 
-def _isolated_marks(adg: ADGData, budget: int) -> np.ndarray:
+def check_structure(structure: str) -> str:
+    """``structure`` if it is one of :data:`STRUCTURES`, else a ConfigError naming it."""
+    if structure not in STRUCTURES:
+        raise ConfigError(f"structure must be one of {', '.join(STRUCTURES)}, got {structure!r}")
+    return structure
+
+
+def isolated_marks(isolated: PassingOrders) -> np.ndarray:
     """Arrivals ``(a_X, a_Y)`` of the ``"isolated"`` structure's bidirectional pairs, ``[k, 2]``.
 
     The ``"consecutive"`` structure leaves open only these (each still checked on its own
@@ -251,9 +258,17 @@ def _isolated_marks(adg: ADGData, budget: int) -> np.ndarray:
     (maze-32-32-4, 100 robots: AET 312.63 s against 312.52 s), which the isolated
     marking, with ``btpg``'s lookahead and margin, never was.
     """
-    build = getattr(adg, "passing_orders", None)  # the ADG's own, built once
-    iso = build() if build and budget == CHECK_BUDGET else passing_orders(adg, budget)
-    return iso.pair_arrive[iso.bidirectional]
+    return isolated.pair_arrive[isolated.bidirectional]
+
+
+def _checked_candidates(candidates: np.ndarray) -> np.ndarray:
+    """``candidates`` as int64 ``[k, 2]`` action pairs, else a ConfigError."""
+    c = np.asarray(candidates)
+    if c.ndim != 2 or c.shape[1] != 2 or (c.size and not np.issubdtype(c.dtype, np.integer)):
+        raise ConfigError(
+            f"candidates must be integer [k, 2] arrival pairs, got {c.dtype} {c.shape}"
+        )
+    return c.astype(np.int64, copy=False)
 
 
 def passing_orders(
@@ -270,17 +285,16 @@ def passing_orders(
         structure: which visit pairs are switchable, one of :data:`STRUCTURES`.
         candidates: int ``[k, 2]`` arrivals ``(a_X, a_Y)`` of the only pairs that may be
             marked bidirectional (``None``: every pair may; ``"consecutive"`` then takes the
-            ``"isolated"`` marking's, see :func:`_isolated_marks`).
+            ``"isolated"`` marking's, see :func:`isolated_marks`).
 
     Returns:
         The :class:`PassingOrders`, every pair forward (use :meth:`~PassingOrders.with_states`
         to open the bidirectional ones).
 
     Raises:
-        ConfigError: an unknown ``structure``.
+        ConfigError: an unknown ``structure``, or ``candidates`` not integer ``[k, 2]``.
     """
-    if structure not in STRUCTURES:
-        raise ConfigError(f"structure must be one of {', '.join(STRUCTURES)}, got {structure!r}")
+    check_structure(structure)
     a = adg.num_actions
     visits = _visits(adg)
     c_src, c_dst = _chain_edges(*visits)
@@ -312,8 +326,9 @@ def passing_orders(
     t = np.asarray(adg.planned_time, dtype=np.float64)
     try_order = np.argsort(t[dep[:, 1]], kind="stable") if npairs else ids
     if fine and candidates is None:
-        candidates = _isolated_marks(adg, budget)
+        candidates = isolated_marks(passing_orders(adg, budget))
     if candidates is not None:
+        candidates = _checked_candidates(candidates)
         keep = np.isin(arr[try_order, 0] * w + arr[try_order, 1], candidates @ np.array([w, 1]))
         try_order = try_order[keep]
     from mapf_gym.adg.passing_kernels import mark_bidirectional

@@ -187,12 +187,9 @@ class STPGExecutor(BTPGExecutor):
         structure: str = "consecutive",
         **kwargs: float | None,
     ):
-        from mapf_gym.adg.passing import STRUCTURES
+        from mapf_gym.adg.passing import check_structure
 
-        if structure not in STRUCTURES:
-            names = ", ".join(STRUCTURES)
-            raise ConfigError(f"structure must be one of {names}, got {structure!r}")
-        self.structure = structure
+        self.structure = check_structure(structure)
         if period is not None and not _non_negative("period", period) > 0:
             raise ConfigError(f"period must be positive, got {period}")
         if search not in SEARCHES:

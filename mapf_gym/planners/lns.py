@@ -38,6 +38,7 @@ import numpy as np
 
 from mapf_gym.errors import ConfigError
 from mapf_gym.maps.instance import Instance
+from mapf_gym.numbers import is_finite_number
 from mapf_gym.planners.base import Planner, PlanResult, Timer
 from mapf_gym.planners.lns_neighbourhoods import HEURISTICS, AdaptiveWeights
 from mapf_gym.planners.lns_state import LNSState, improved
@@ -137,8 +138,12 @@ class LNS(Planner):
                 "lexicographic needs an objective other than 'soc' and soc_slack None or 0, "
                 f"got objective={objective!r}, soc_slack={soc_slack!r}"
             )
-        if lex_stall is not None and not (lexicographic and lex_stall > 0):
-            raise ConfigError(f"lex_stall needs lexicographic=True and > 0, got {lex_stall!r}")
+        if lex_stall is not None and not (
+            lexicographic and is_finite_number(lex_stall) and lex_stall > 0
+        ):
+            raise ConfigError(
+                f"lex_stall needs lexicographic=True and a finite number > 0, got {lex_stall!r}"
+            )
         self.lexicographic = bool(lexicographic)
         self.lex_stall = None if lex_stall is None else float(lex_stall)
         self.objective = objective

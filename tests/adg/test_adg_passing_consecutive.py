@@ -11,6 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mapf_gym.adg import build_adg
+from mapf_gym.adg.passing import passing_orders
 from mapf_gym.errors import ConfigError
 from mapf_gym.maps import GridMap, Instance
 from mapf_gym.plan import Plan
@@ -96,6 +97,12 @@ def test_every_consecutive_visit_pair_is_switchable_but_never_two_sharing_a_visi
     brute.run_to_end(adg, tr)  # robot 1 passes first, then 0, then 2: no deadlock
     with pytest.raises(ConfigError, match="structure must be one of isolated, consecutive"):
         adg.passing_orders("nope")
+    assert np.array_equal(  # the ADG passes its isolated marks: the same as a fresh build
+        passing_orders(adg, structure="consecutive").bidirectional, fine.bidirectional
+    )
+    for bad in (np.array([1, 2]), np.zeros((2, 3), dtype=int), np.zeros((1, 2))):
+        with pytest.raises(ConfigError, match=r"candidates must be integer \[k, 2\]"):
+            passing_orders(adg, structure="consecutive", candidates=bad)
 
 
 @pytest.mark.parametrize("structure", ["isolated", "consecutive"])

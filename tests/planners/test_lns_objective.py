@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -137,7 +139,8 @@ def test_lex_stall_switches_to_the_objective_once_the_soc_stalls():
     for r in out:
         assert validate(r.plan, inst).valid
         assert r.stats["objective"] == pytest.approx(_weighted(r.plan, inst))
-    for bad in ({"lex_stall": 1}, {"lexicographic": True, "lex_stall": 0}):
+    lex = {"lexicographic": True}
+    for bad in ({"lex_stall": 1}, *({**lex, "lex_stall": v} for v in (0, math.inf, True, "2"))):
         with pytest.raises(ConfigError, match="lex_stall"):
             get("lns", objective=_weighted, **bad)
 
