@@ -327,7 +327,7 @@ class CBSSearch:
         found = self._rectangle_branches(node, c, grown=True)
         if found is not None:
             return found
-        return [(agent, (con,)) for agent, con in split(c, self.low.k)]
+        return [Branch(agent, (con,)) for agent, con in split(c, self.low.k)]
 
     def _rectangle_branches(self, node: Node, c: Conflict, grown: bool) -> Branches | None:
         """The start-based (or grown) rectangle split of ``c`` if on and applicable."""
@@ -347,7 +347,7 @@ class CBSSearch:
         kind = node.types.get(conflict, NON_CARDINAL)
         kids = []
         for branch in self.branches(node, conflict):
-            kid, status = self.child(node, Branch(*branch), deadline)
+            kid, status = self.child(node, branch, deadline)
             if kid is None:
                 if status != INFEASIBLE:
                     return status

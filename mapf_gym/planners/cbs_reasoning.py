@@ -80,8 +80,8 @@ class Branch(NamedTuple):
     extra: tuple[tuple[int, tuple[Constraint, ...]], ...] = ()
 
 
-#: A split: its branches (a plain ``(agent, cons)`` pair is a branch without ``others``).
-Branches = list[Branch] | list[tuple[int, tuple[Constraint, ...]]]
+#: A split: its branches.
+Branches = list[Branch]
 _FAR = 2**30
 
 
@@ -214,8 +214,8 @@ class CorridorReasoner:
             if exits[me][1] > bound:  # the current path obeys the branch already
                 return None
             bounds.append((end, bound))
-        return [(c.a, ((VERTEX, bounds[0][0], 0, bounds[0][1]),)),
-                (c.b, ((VERTEX, bounds[1][0], 0, bounds[1][1]),))]  # fmt: skip
+        return [Branch(c.a, ((VERTEX, bounds[0][0], 0, bounds[0][1]),)),
+                Branch(c.b, ((VERTEX, bounds[1][0], 0, bounds[1][1]),))]  # fmt: skip
 
     def target_split(
         self,

@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mapf_gym.planners.cbs_reasoning import VERTEX, Branches
+from mapf_gym.planners.cbs_reasoning import VERTEX, Branch, Branches
 from mapf_gym.planners.conflicts import Conflict
 
 
@@ -173,7 +173,7 @@ def _branches(
         path = cells[who]
         if not any(t < len(path) and path[t] == cell for _, cell, t, _ in cons):
             return None  # the current path obeys the barrier: no progress
-        out.append(((c.a, c.b)[who], tuple(cons)))
+        out.append(Branch((c.a, c.b)[who], tuple(cons)))
     return out
 
 

@@ -25,6 +25,7 @@ from mapf_gym.planners.cbs_reasoning import (
     FINISH_BY,
     VERTEX,
     VERTEX_FROM,
+    Branch,
     CorridorReasoner,
     target_split,
 )
@@ -384,7 +385,7 @@ def test_corridor_chain_and_split():
     out = reasoner.split(c, (a, b), (7, 13))
     # 4 moves through; each can reach its exit at 5 at the earliest, and no detour exists:
     # whoever goes second reaches its exit after 5 + 4, so one of them is not there by 9
-    assert out == [(0, ((VERTEX, 12, 0, 9),)), (1, ((VERTEX, 8, 0, 9),))]
+    assert out == [Branch(0, ((VERTEX, 12, 0, 9),)), Branch(1, ((VERTEX, 8, 0, 9),))]
     inside_start = reasoner.split(c, (a[2:], b), (9, 13))
     assert inside_start is None
 
@@ -397,7 +398,7 @@ def test_rectangle_split_barriers():
     c = Conflict("vertex", 0, 1, 12, 12, 2, 2)
     out = rectangle_split(c, (a, b), width, 5)
     assert out is not None
-    (ra, cons_a), (rb, cons_b) = out
+    (ra, cons_a, *_), (rb, cons_b, *_) = out
     assert (ra, rb) == (0, 1)
     assert all(kind == VERTEX and t0 == t1 for kind, _, t0, t1 in cons_a + cons_b)
     # every barrier cell carries the time a Manhattan path from the start reaches it
@@ -456,7 +457,7 @@ def test_krobust_rectangle_split_offset_starts():
     assert rectangle_split(c, (a, b), width, 6, k=0) is None  # starts not on one diagonal
     out = rectangle_split(c, (a, b), width, 6, k=1)
     assert out is not None and {out[0][0], out[1][0]} == {0, 1}
-    for robot, cons in out:
+    for robot, cons, *_ in out:
         start = (int((a, b)[robot][0]) % width, int((a, b)[robot][0]) // width)
         for kind, cell, t0, t1 in cons:
             assert kind == VERTEX and t0 == t1
@@ -471,7 +472,7 @@ def test_grown_rectangle_split():
     assert rectangle_split(c, (a, b), width, 6, k=1) is None  # exits not past each other
     # Rg grows from (1, 1) to (3, 3): a's barrier is column 3, b's row 3, each over [t, t + 1]
     assert rectangle_split(c, (a, b), width, 6, k=1, grown=True) == [
-        (0, ((VERTEX, 9, 3, 4), (VERTEX, 15, 4, 5), (VERTEX, 21, 5, 6))),
-        (1, ((VERTEX, 19, 3, 4), (VERTEX, 20, 4, 5), (VERTEX, 21, 5, 6))),
+        Branch(0, ((VERTEX, 9, 3, 4), (VERTEX, 15, 4, 5), (VERTEX, 21, 5, 6))),
+        Branch(1, ((VERTEX, 19, 3, 4), (VERTEX, 20, 4, 5), (VERTEX, 21, 5, 6))),
     ]
     assert rectangle_split(c, (a, b), width, 6, k=0, grown=True)[0][1][0] == (VERTEX, 9, 3, 3)
