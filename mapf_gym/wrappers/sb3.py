@@ -9,6 +9,7 @@ from mapf_gym.errors import DependencyNotInstalled
 
 if TYPE_CHECKING:  # pragma: no cover
     from pettingzoo import ParallelEnv
+    from stable_baselines3.common.vec_env import VecMonitor
 
 
 def sb3_vec_env(
@@ -17,7 +18,7 @@ def sb3_vec_env(
     num_cpus: int = 0,
     wrapper: Callable[[ParallelEnv], ParallelEnv] | None = None,
     **env_kwargs: Any,
-) -> Any:
+) -> VecMonitor:
     """An SB3 ``VecEnv`` with one sub-environment per robot of ``num_envs`` parallel envs.
 
     SuperSuit's ``pettingzoo_env_to_vec_env_v1`` turns a
