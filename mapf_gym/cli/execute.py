@@ -37,6 +37,10 @@ from mapf_gym.errors import ConfigError
 
 if TYPE_CHECKING:
     from mapf_gym.execution.result import ExecutionResult
+    from mapf_gym.maps.grid import GridMap
+    from mapf_gym.maps.instance import Instance
+    from mapf_gym.plan import Plan
+    from mapf_gym.sim.uncertainty import Uncertainty
 
 
 def add_execution_args(parser: argparse.ArgumentParser) -> None:
@@ -105,7 +109,7 @@ def add_execution_args(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--html", type=Path, metavar="OUT.html", help="write an HTML replay")
 
 
-def build_uncertainty(args: argparse.Namespace) -> Any:
+def build_uncertainty(args: argparse.Namespace) -> Uncertainty | None:
     """The uncertainty model the options ask for, or ``None`` for none.
 
     The options are finite and >= 0 already (their argparse types check that).
@@ -124,7 +128,7 @@ def build_uncertainty(args: argparse.Namespace) -> Any:
     )
 
 
-def prepare_execution(args: argparse.Namespace) -> Any:
+def prepare_execution(args: argparse.Namespace) -> Uncertainty | None:
     """Check the execution options before any work; returns :func:`build_uncertainty`'s model.
 
     Raises:
@@ -144,7 +148,7 @@ def prepare_execution(args: argparse.Namespace) -> Any:
 
 
 def write_replays(
-    result: ExecutionResult, grid: Any, args: argparse.Namespace, title: str
+    result: ExecutionResult, grid: GridMap, args: argparse.Namespace, title: str
 ) -> dict[str, str]:
     """Write the GIF / HTML replays asked for; returns ``{"gif": path, "html": path}``.
 
@@ -182,13 +186,13 @@ def result_text(result: ExecutionResult, extra: dict[str, Any] | None = None) ->
 
 
 def execute_and_report(
-    plan: Any,
-    instance: Any,
+    plan: Plan,
+    instance: Instance,
     args: argparse.Namespace,
     title: str,
     extra: dict[str, Any] | None = None,
     *,
-    uncertainty: Any,
+    uncertainty: Uncertainty | None,
 ) -> int:
     """Execute ``plan``, write replays, print the report; returns the exit code.
 

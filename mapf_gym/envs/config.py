@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
-from typing import Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 from mapf_gym.errors import ConfigError
 from mapf_gym.maps.grid import GridMap
@@ -13,6 +13,10 @@ from mapf_gym.numbers import check_int, check_non_negative
 from mapf_gym.robot import RobotModel
 from mapf_gym.seeding import check_seed
 from mapf_gym.sim.uncertainty import Uncertainty
+
+if TYPE_CHECKING:
+    from mapf_gym.maps.instance import Instance
+    from mapf_gym.planners.base import PlanResult
 
 #: The action modes (see the env docstrings).
 ACTION_MODES = ("hold", "speed", "velocity", "order")
@@ -25,9 +29,9 @@ class PlannerLike(Protocol):
     """What the env needs of a planner (every :mod:`mapf_gym.planners` planner has it)."""
 
     def solve(
-        self, instance: Any, *, model: str = ..., k: float = ..., time_limit: float = ...,
-        seed: int = ...,
-    ) -> Any:  # fmt: skip
+        self, instance: Instance, *, model: str = ..., k: float = ...,
+        time_limit: float = ..., seed: int = ...,
+    ) -> PlanResult:  # fmt: skip
         """Plan ``instance``; returns a :class:`~mapf_gym.planners.PlanResult`."""
 
 

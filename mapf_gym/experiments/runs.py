@@ -14,9 +14,15 @@ import warnings
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from mapf_gym.robot import RobotModel, load_robot
+
+if TYPE_CHECKING:
+    from mapf_gym.maps.instance import Instance
+    from mapf_gym.plan import Plan
+    from mapf_gym.planners.models import MAPFModel
+    from mapf_gym.sim.uncertainty import Uncertainty
 
 #: Columns that measure wall-clock time: they differ between two runs of the same seed.
 TIMING_COLUMNS = ("wall_time", "plan_runtime", "plan_elapsed", "run_wall_time")
@@ -140,7 +146,7 @@ def robot_model(name: str) -> RobotModel:
     return load_robot(name)
 
 
-def uncertainty(settings: Mapping[str, float]) -> Any:
+def uncertainty(settings: Mapping[str, float]) -> Uncertainty | None:
     """The uncertainty model of a config's ``[uncertainty]`` table, or ``None`` for none.
 
     ``delay_prob`` / ``delay_duration`` (random stops, per second / seconds), ``speed_noise``
@@ -151,7 +157,7 @@ def uncertainty(settings: Mapping[str, float]) -> Any:
     return uncertainty.from_settings(**dict(settings))
 
 
-def load_instance(run: Run) -> tuple[Any, list[str]]:
+def load_instance(run: Run) -> tuple[Instance, list[str]]:
     """The run's instance and the warnings resolving it raised (e.g. a generated map)."""
     from mapf_gym.maps import resolve_instance
 
@@ -161,7 +167,7 @@ def load_instance(run: Run) -> tuple[Any, list[str]]:
     return instance, [str(w.message) for w in caught]
 
 
-def planning_model(run: Run, robot: RobotModel) -> Any:
+def planning_model(run: Run, robot: RobotModel) -> MAPFModel:
     """The MAPF model object of the run (the kinodynamic one uses the run's robot)."""
     from mapf_gym.planners import get_model
 
@@ -169,7 +175,9 @@ def planning_model(run: Run, robot: RobotModel) -> Any:
     return get_model(run.model, k=k, robot=robot if run.model == "kinodynamic" else None)
 
 
-def execution_rows(run: Run, plan: Any, instance: Any, robot: RobotModel) -> list[dict[str, Any]]:
+def execution_rows(
+    run: Run, plan: Plan, instance: Instance, robot: RobotModel
+) -> list[dict[str, Any]]:
     """Execute a plan with the run's executor under each profile: one dict per profile.
 
     Each dict holds ``profile`` and :meth:`ExecutionResult.to_dict` (``aet``, ``status`` as

@@ -35,6 +35,7 @@ from mapf_gym.planners.conflicts import Conflict, conflict_pairs, find_conflicts
 from mapf_gym.planners.registry import Registry
 from mapf_gym.planners.search import GridSolver, SingleAgentSolver
 from mapf_gym.planners.stop import check_deadline
+from mapf_gym.robot import RobotModel
 
 
 class MAPFModel(ABC):
@@ -265,7 +266,7 @@ def available_models() -> list[str]:
     return MODELS.names()
 
 
-def get_model(name: str, k: float = 0, robot: Any = None) -> MAPFModel:
+def get_model(name: str, k: float = 0, robot: RobotModel | None = None) -> MAPFModel:
     """Build a model by name.
 
     Args:
