@@ -13,6 +13,7 @@ edge ``(x, y)-(x, y+1)`` is ``W*H + H*(W-1) + y*W + x``.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -139,14 +140,21 @@ def _concat_paths(plan: Plan, instance: Instance) -> _Waypoints:
     )
 
 
-def _check_input(plan: Plan, instance: Instance, w: _Waypoints) -> None:
-    """Cheap checks that action building needs (full validation is :func:`validate`)."""
+def _check_input(
+    plan: Plan, instance: Instance, w: _Waypoints, ids: np.ndarray | None = None
+) -> None:
+    """Cheap checks that action building needs (full validation is :func:`validate`).
+
+    Messages name robot ``i`` as ``ids[i]`` (default: ``i``).
+    """
     if plan.num_robots != instance.num_robots:
         raise InvalidPlanError(
             [f"plan has {plan.num_robots} robots, instance has {instance.num_robots}"]
         )
     grid = instance.grid
-    xs, ys, times, robot = w.x, w.y, w.times, w.robot
+    xs, ys, times = w.x, w.y, w.times
+    robot = w.robot if ids is None else ids[w.robot]
+    name = np.arange(plan.num_robots) if ids is None else ids
 
     def at(k: int) -> str:
         return f"({int(xs[k])}, {int(ys[k])})"
@@ -165,7 +173,7 @@ def _check_input(plan: Plan, instance: Instance, w: _Waypoints) -> None:
     f = w.firsts
     start_bad = np.flatnonzero((xs[f] != instance.starts[:, 0]) | (ys[f] != instance.starts[:, 1]))
     errors += [
-        f"robot {i}: plan starts at {at(f[i])}, instance start is {instance.start(i)}"
+        f"robot {int(name[i])}: plan starts at {at(f[i])}, instance start is {instance.start(i)}"
         for i in start_bad[:5].tolist()
     ]
     steps = w.steps
@@ -193,13 +201,20 @@ def _costs(w: _Waypoints) -> np.ndarray:
     return np.where(last_away >= 0, w.times[np.maximum(after, 0)], 0.0)
 
 
-def plan_actions(plan: Plan, instance: Instance, split_moves: bool = True) -> ActionArrays:
+def plan_actions(
+    plan: Plan,
+    instance: Instance,
+    split_moves: bool = True,
+    robot_ids: Sequence[int] | None = None,
+) -> ActionArrays:
     """Convert a plan into flat action arrays.
 
     Args:
         plan: a plan of any model (standard, rotation, kinodynamic, unknown).
         instance: the instance (grid size, start headings for plans without headings).
         split_moves: split each move at the edge midpoint into two half-cell actions.
+        robot_ids: the id each robot of ``plan`` has in error messages (default: its
+            index), for a plan of some robots of a larger one.
 
     Raises:
         InvalidPlanError: robot counts differ, a cell is off the map, a plan does not start at
@@ -208,7 +223,8 @@ def plan_actions(plan: Plan, instance: Instance, split_moves: bool = True) -> Ac
     grid = instance.grid
     width, height, size = grid.width, grid.height, float(grid.cell_size)
     w = _concat_paths(plan, instance)
-    _check_input(plan, instance, w)
+    ids = None if robot_ids is None else np.asarray(robot_ids, dtype=np.int64)
+    _check_input(plan, instance, w, ids)
     n = plan.num_robots
     steps, dx, dy, heads = w.steps, w.dx, w.dy, w.heads
     is_move = (np.abs(dx) + np.abs(dy)) == 1

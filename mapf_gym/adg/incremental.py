@@ -31,7 +31,6 @@ built graph and are not tracked.
 
 from __future__ import annotations
 
-import re
 from collections.abc import Collection, Mapping
 
 import numpy as np
@@ -39,7 +38,7 @@ import numpy as np
 from mapf_gym.adg.actions import num_locations, plan_actions
 from mapf_gym.adg.build import time_ranks
 from mapf_gym.adg.features import FEATURES, nominal_durations
-from mapf_gym.errors import ADGCycleError, ConfigError, InvalidPlanError
+from mapf_gym.errors import ADGCycleError, ConfigError
 from mapf_gym.maps.instance import Instance
 from mapf_gym.plan.types import Plan, RobotPath
 from mapf_gym.robot import RobotModel
@@ -164,12 +163,7 @@ class IncrementalFeatures:
         inst = self.instance
         hd = None if inst.start_headings is None else inst.start_headings[robots]
         sub = Instance(inst.grid, inst.starts[robots], inst.goals[robots], hd, inst.name)
-        try:
-            acts = plan_actions(Plan(tuple(paths[r] for r in robots)), sub, self.split_moves)
-        except InvalidPlanError as exc:  # the messages name robots of the subset: rename
-            renamed = [re.sub(r"^robot (\d+):", lambda m: f"robot {robots[int(m[1])]}:", e)
-                       for e in exc.errors]  # fmt: skip
-            raise InvalidPlanError(renamed) from None
+        acts = plan_actions(Plan(tuple(paths[r] for r in robots)), sub, self.split_moves, robots)
         turns = np.abs(acts.quarter_turns)
         dur = nominal_durations(acts, self.robot_model)
         out = []

@@ -9,7 +9,7 @@ from mapf_gym.adg import build_adg
 from mapf_gym.adg.incremental import TRACKED_FEATURES, IncrementalFeatures
 from mapf_gym.errors import ConfigError, InvalidPlanError
 from mapf_gym.maps import GridMap, random_instance
-from mapf_gym.plan import Plan
+from mapf_gym.plan import Plan, RobotPath
 from mapf_gym.planners import get
 
 GRID = "\n".join(["........", ".@@..@..", "........", "...@....", "..@.....", "........"])
@@ -129,3 +129,8 @@ def test_a_path_off_its_start_still_names_the_robot():
     tracked = IncrementalFeatures(inst)
     with pytest.raises(InvalidPlanError, match=r"^invalid plan: robot 1: plan starts at"):
         tracked.set_paths({2: plan.paths[2], 1: plan.paths[0]})
+    p = plan.paths[2]  # a jump of two cells, robot 2 given second: named by its own id
+    jumping = RobotPath(p.cells[[0, -1]], np.array([0.0, 1.0]))
+    assert np.abs(np.diff(jumping.cells, axis=0)).sum() > 1
+    with pytest.raises(InvalidPlanError, match=r"^invalid plan: robot 2: jumps from"):
+        tracked.set_paths({0: plan.paths[0], 2: jumping})
