@@ -231,6 +231,8 @@ def test_cbs_timeout_clean(side, robots, limit):
     # the second: hundreds of conflicts, large conflict graphs (heuristic must stop in time)
     grid = GridMap.from_ascii("\n".join(["." * side] * side))
     inst = random_instance(grid, robots, np.random.default_rng(1))
+    # one-time kernel loading is not charged to the limit (and is not what this times)
+    get("cbs").solve(random_instance(grid, 8, np.random.default_rng(2)), time_limit=limit)
     t0 = time.perf_counter()
     res = get("cbs").solve(inst, time_limit=limit)
     wall = time.perf_counter() - t0
