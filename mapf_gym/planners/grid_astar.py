@@ -14,7 +14,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from mapf_gym.planners.heap import grow, heap_pop, heap_push
+from mapf_gym.planners.heap import heap_pop, heap_push
 from mapf_gym.planners.stop import POLL_MASK, stop_requested
 
 
@@ -152,13 +152,26 @@ def astar_kernel(
             if t1 + hh > max_g:
                 continue
             if n_nodes == n_state.shape[0]:
-                n_state = grow(n_state, n_nodes + 1)
-                n_g = grow(n_g, n_nodes + 1)
-                n_conf = grow(n_conf, n_nodes + 1)
-                n_par = grow(n_par, n_nodes + 1)
+                cap2 = 2 * n_nodes
+                a = np.empty(cap2, np.int64)
+                a[:n_nodes] = n_state
+                n_state = a
+                a = np.empty(cap2, np.int64)
+                a[:n_nodes] = n_g
+                n_g = a
+                a = np.empty(cap2, np.int64)
+                a[:n_nodes] = n_conf
+                n_conf = a
+                a = np.empty(cap2, np.int64)
+                a[:n_nodes] = n_par
+                n_par = a
             if size == hkey.shape[0]:
-                hkey = grow(hkey, size + 1)
-                hnode = grow(hnode, size + 1)
+                a = np.empty(2 * size, np.int64)
+                a[:size] = hkey
+                hkey = a
+                a = np.empty(2 * size, np.int64)
+                a[:size] = hnode
+                hnode = a
             n_state[n_nodes] = s2
             n_g[n_nodes] = t1
             n_conf[n_nodes] = conf2

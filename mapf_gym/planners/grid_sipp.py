@@ -37,7 +37,7 @@ import numpy as np
 
 from mapf_gym.errors import ConfigError
 from mapf_gym.planners.constraints import ConstraintTable
-from mapf_gym.planners.heap import grow, heap_pop, heap_push
+from mapf_gym.planners.heap import heap_pop, heap_push
 from mapf_gym.planners.stop import POLL_MASK, stop_requested
 
 #: Interval end meaning "forever" (the park time of a cell nobody parks on, minus one).
@@ -73,6 +73,14 @@ def choose_low_level(low_level: str, table: ConstraintTable, headings: int, k: i
         return "sipp"
     empty = table.hard.used == 0 and table.finish_after < 0
     return "sipp" if (headings == 4 or k > 0) and not empty else "astar"
+
+
+@nb.njit(cache=True)
+def _grow(a, n):
+    """A copy of ``a`` with room for at least ``n`` entries (doubling)."""
+    out = np.empty(max(n, 2 * a.shape[0]), a.dtype)
+    out[: a.shape[0]] = a
+    return out
 
 
 @nb.njit(cache=True)
@@ -209,8 +217,8 @@ def _room(nodes, hkey, hnode, n_nodes, size):
     if n_nodes + 2 > nodes.shape[0]:
         nodes = _grow_rows(nodes, n_nodes + 2)
     if size + 2 > hkey.shape[0]:
-        hkey = grow(hkey, size + 2)
-        hnode = grow(hnode, size + 2)
+        hkey = _grow(hkey, size + 2)
+        hnode = _grow(hnode, size + 2)
     return nodes, hkey, hnode
 
 

@@ -2,22 +2,12 @@
 
 Keys are int64 (the searches pack ``f``, conflicts and a tie-break into one key); values are
 node indices. Both functions work in place on arrays the caller sizes; the caller keeps the
-size (push before incrementing it, pop before decrementing it), and :func:`grow` makes room
-in the heap's and the node arrays.
+size (push before incrementing it, pop before decrementing it).
 """
 
 from __future__ import annotations
 
 import numba as nb
-import numpy as np
-
-
-@nb.njit(cache=True)
-def grow(a, n):  # pragma: no cover - compiled
-    """A copy of the 1-D ``a`` with room for at least ``n`` entries (doubling)."""
-    out = np.empty(max(n, 2 * a.shape[0]), a.dtype)
-    out[: a.shape[0]] = a
-    return out
 
 
 @nb.njit(cache=True)
